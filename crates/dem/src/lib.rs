@@ -1,1 +1,16 @@
-//! dem
+//! The discrete element engine of raceway: spheres, linear spring-dashpot contacts with
+//! tangential history and Coulomb friction, plane walls, a Verlet neighbour list, velocity-Verlet
+//! integration and an energy ledger (DESIGN §2.1–2.2, paper eqs. 7–13 and 19).
+//!
+//! Knows nothing of gas or scenarios: the coupler and the run loop live in `sim`.
+
+pub mod contact;
+pub mod ledger;
+pub mod neighbour;
+pub mod particles;
+pub mod system;
+
+pub use contact::{ContactParams, LinearSpringDashpot, MindlinCoulomb, MINDLIN_RATIO};
+pub use ledger::Energy;
+pub use particles::{NewParticle, Particles};
+pub use system::{Config, Divergence, System, FACES};

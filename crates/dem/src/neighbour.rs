@@ -1,0 +1,379 @@
+//! Neighbour search: a cell list feeds a Verlet list with a skin.
+//!
+//! The list is a half list in compressed-row form: row `i` holds every slot `j > i` within
+//! r_i + r_j + skin, sorted. Each pair carries its tangential spring, so contact history lives
+//! exactly as long as the pair is listed. A reverse index lets every particle gather the pairs
+//! where it is the second partner, in a fixed order: that is what makes the forces bit-identical
+//! for any thread count.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Rows smaller than this are filled sequentially inside one rayon task.
+const ROWS_PER_TASK: usize = 512;
+
+/// A uniform grid of cells, each at least one interaction range wide.
+#[derive(Debug, Clone, Default)]
+pub struct CellGrid {
+    origin: DVec3,
+    inv_size: DVec3,
+    dims: [usize; 3],
+    /// `start[c]..start[c+1]` indexes `items` for cell `c`.
+    start: Vec<u32>,
+    /// Particle slots sorted by cell (stable in slot order).
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl CellGrid {
+    /// Bins `pos` into cells of at least `range` over the box [lo, hi]. Positions outside are
+    /// clamped into the edge cells, which keeps every pair within `range` in adjacent cells.
+    pub fn bin(&mut self, pos: &[DVec3], lo: DVec3, hi: DVec3, range: f64) {
+        const MAX_CELLS: f64 = (1u64 << 24) as f64;
+        let extent = (hi - lo).max(DVec3::splat(range));
+        let mut size = range;
+        loop {
+            let n = (extent / size).floor().max(DVec3::ONE);
+            if n.x * n.y * n.z <= MAX_CELLS {
+                self.dims = [n.x as usize, n.y as usize, n.z as usize];
+                self.inv_size = n / extent;
+                break;
+            }
+            size *= 1.5;
+        }
+        self.origin = lo;
+        let ncell = self.dims[0] * self.dims[1] * self.dims[2];
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.clear();
+        cell_of.extend(pos.iter().map(|&p| self.cell_index(p)));
+        self.cell_of = cell_of;
+        self.start.clear();
+        self.start.resize(ncell + 1, 0);
+        for &c in &self.cell_of {
+            self.start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.start[c + 1] += self.start[c];
+        }
+        self.items.clear();
+        self.items.resize(pos.len(), 0);
+        let mut fill = self.start.clone();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.items[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    fn coords(&self, p: DVec3) -> [usize; 3] {
+        let f = (p - self.origin) * self.inv_size;
+        let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
+        [
+            clamp(f.x, self.dims[0]),
+            clamp(f.y, self.dims[1]),
+            clamp(f.z, self.dims[2]),
+        ]
+    }
+
+    fn cell_index(&self, p: DVec3) -> u32 {
+        let [x, y, z] = self.coords(p);
+        (x + self.dims[0] * (y + self.dims[1] * z)) as u32
+    }
+
+    /// Slots in cell order: a permutation that puts spatial neighbours next to each other in memory.
+    pub fn order(&self) -> &[u32] {
+        &self.items
+    }
+
+    /// Calls `f(j)` for every slot in the 27 cells around `p`.
+    #[inline]
+    fn for_each_near(&self, p: DVec3, mut f: impl FnMut(usize)) {
+        let c = self.coords(p);
+        let lo = |v: usize| v.saturating_sub(1);
+        let hi = |v: usize, n: usize| (v + 1).min(n - 1);
+        for z in lo(c[2])..=hi(c[2], self.dims[2]) {
+            for y in lo(c[1])..=hi(c[1], self.dims[1]) {
+                let row = self.dims[0] * (y + self.dims[1] * z);
+                let a = self.start[row + lo(c[0])] as usize;
+                let b = self.start[row + hi(c[0], self.dims[0]) + 1] as usize;
+                for &j in &self.items[a..b] {
+                    f(j as usize);
+                }
+            }
+        }
+    }
+}
+
+/// The Verlet half list with per-pair tangential history.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList {
+    skin: f64,
+    /// Row `i` of the half list is `partner[offsets[i]..offsets[i+1]]`.
+    pub offsets: Vec<u32>,
+    pub partner: Vec<u32>,
+    /// Row of each pair (its first particle), so pair loops need no row search.
+    pub first: Vec<u32>,
+    /// Tangential spring δ_t of each pair (DESIGN §2.1), zero while not in contact.
+    pub history: Vec<DVec3>,
+    /// Pairs where slot `j` is the partner: `rev_pairs[rev_offsets[j]..rev_offsets[j+1]]`.
+    pub rev_offsets: Vec<u32>,
+    pub rev_pairs: Vec<u32>,
+    pos_at_build: Vec<DVec3>,
+    pub grid: CellGrid,
+    builds: u64,
+    // Buffers of the previous list, kept to carry history over without allocating anew.
+    old_offsets: Vec<u32>,
+    old_partner: Vec<u32>,
+    old_history: Vec<DVec3>,
+}
+
+impl NeighbourList {
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    pub fn pairs(&self) -> usize {
+        self.partner.len()
+    }
+
+    /// Square of the largest displacement that keeps the list valid (half the skin).
+    pub fn trigger2(&self) -> f64 {
+        0.25 * self.skin * self.skin
+    }
+
+    pub fn pos_at_build(&self) -> &[DVec3] {
+        &self.pos_at_build
+    }
+
+    /// Rebuilds the list for `pos`/`radius` (already binned in `self.grid`).
+    ///
+    /// `old_of_new[k]` names the slot that particle `k` had when the previous list was built
+    /// (`u32::MAX` for a new particle); `None` means slots did not change. History of every
+    /// pair present in both lists is carried over.
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], old_of_new: Option<&[u32]>) {
+        let n = pos.len();
+        std::mem::swap(&mut self.offsets, &mut self.old_offsets);
+        std::mem::swap(&mut self.partner, &mut self.old_partner);
+        std::mem::swap(&mut self.history, &mut self.old_history);
+        let skin = self.skin;
+        let grid = &self.grid;
+        let within = |i: usize, j: usize| {
+            let r = radius[i] + radius[j] + skin;
+            pos[i].distance_squared(pos[j]) < r * r
+        };
+
+        // Pass 1: count each row.
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        self.offsets[1..]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, count)| {
+                let mut c = 0u32;
+                grid.for_each_near(pos[i], |j| c += (j > i && within(i, j)) as u32);
+                *count = c;
+            });
+        for i in 0..n {
+            self.offsets[i + 1] += self.offsets[i];
+        }
+
+        // Pass 2: fill and sort each row; rows are disjoint, so they fill in parallel.
+        let total = self.offsets[n] as usize;
+        self.partner.clear();
+        self.partner.resize(total, 0);
+        for_each_row(&mut self.partner, &self.offsets, 0, &|i, row| {
+            let mut k = 0;
+            grid.for_each_near(pos[i], |j| {
+                if j > i && within(i, j) {
+                    row[k] = j as u32;
+                    k += 1;
+                }
+            });
+            row.sort_unstable();
+        });
+
+        self.first.clear();
+        self.first.resize(total, 0);
+        for_each_row(&mut self.first, &self.offsets, 0, &|i, row| {
+            row.fill(i as u32)
+        });
+
+        // Carry the tangential springs over.
+        self.history.clear();
+        self.history.resize(total, DVec3::ZERO);
+        if !self.old_partner.is_empty() {
+            let (old_offsets, old_partner, old_history) =
+                (&self.old_offsets, &self.old_partner, &self.old_history);
+            let lookup = |a: u32, b: u32| -> DVec3 {
+                if a == u32::MAX || b == u32::MAX {
+                    return DVec3::ZERO;
+                }
+                let (a, b) = (a.min(b) as usize, a.max(b));
+                if a + 1 >= old_offsets.len() {
+                    return DVec3::ZERO;
+                }
+                let range = old_offsets[a] as usize..old_offsets[a + 1] as usize;
+                match old_partner[range.clone()].binary_search(&b) {
+                    Ok(k) => old_history[range.start + k],
+                    Err(_) => DVec3::ZERO,
+                }
+            };
+            let partner = &self.partner;
+            for_each_row(&mut self.history, &self.offsets, 0, &|i, row| {
+                let start = self.offsets[i] as usize;
+                for (k, h) in row.iter_mut().enumerate() {
+                    let j = partner[start + k];
+                    *h = match old_of_new {
+                        None => lookup(i as u32, j),
+                        Some(map) => lookup(map[i], map[j as usize]),
+                    };
+                }
+            });
+        }
+
+        // Reverse index, in pair order so that gathers are deterministic.
+        self.rev_offsets.clear();
+        self.rev_offsets.resize(n + 1, 0);
+        for &j in &self.partner {
+            self.rev_offsets[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.rev_offsets[j + 1] += self.rev_offsets[j];
+        }
+        self.rev_pairs.clear();
+        self.rev_pairs.resize(total, 0);
+        let mut fill: Vec<u32> = self.rev_offsets[..n].to_vec();
+        for (p, &j) in self.partner.iter().enumerate() {
+            self.rev_pairs[fill[j as usize] as usize] = p as u32;
+            fill[j as usize] += 1;
+        }
+
+        self.pos_at_build.clear();
+        self.pos_at_build.extend_from_slice(pos);
+        self.builds += 1;
+    }
+}
+
+/// Runs `f(row, slice)` over the rows of a compressed-row buffer, splitting recursively so that
+/// every task owns a disjoint slice. Safe code; the split points are the row offsets.
+fn for_each_row<T: Send>(
+    buf: &mut [T],
+    offsets: &[u32],
+    first_row: usize,
+    f: &(impl Fn(usize, &mut [T]) + Sync),
+) {
+    let rows = offsets.len() - 1;
+    if rows <= ROWS_PER_TASK {
+        let mut rest = buf;
+        for r in 0..rows {
+            let len = (offsets[r + 1] - offsets[r]) as usize;
+            let (row, tail) = rest.split_at_mut(len);
+            f(first_row + r, row);
+            rest = tail;
+        }
+        return;
+    }
+    let mid = rows / 2;
+    let cut = (offsets[mid] - offsets[0]) as usize;
+    let (left, right) = buf.split_at_mut(cut);
+    rayon::join(
+        || for_each_row(left, &offsets[..=mid], first_row, f),
+        || for_each_row(right, &offsets[mid..], first_row + mid, f),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn brute(pos: &[DVec3], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                let r = radius[i] + radius[j] + skin;
+                if pos[i].distance_squared(pos[j]) < r * r {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    fn listed(nl: &NeighbourList) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..nl.offsets.len() - 1 {
+            for p in nl.offsets[i]..nl.offsets[i + 1] {
+                v.push((i as u32, nl.partner[p as usize]));
+            }
+        }
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The cell-list search finds exactly the pairs of an O(N²) search, polydisperse,
+        /// including particles outside the binning box.
+        #[test]
+        fn matches_brute_force(
+            pts in prop::collection::vec(
+                ((-0.02f64..0.12, -0.02f64..0.12, -0.02f64..0.12), 0.002f64..0.008), 0..400),
+            skin in 0.0f64..0.003,
+        ) {
+            let pos: Vec<DVec3> = pts.iter().map(|&((x, y, z), _)| DVec3::new(x, y, z)).collect();
+            let radius: Vec<f64> = pts.iter().map(|&(_, r)| r).collect();
+            let rmax = radius.iter().copied().fold(0.0, f64::max);
+            let mut nl = NeighbourList::new(skin);
+            nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 2.0 * rmax + skin);
+            nl.build(&pos, &radius, None);
+            prop_assert_eq!(listed(&nl), brute(&pos, &radius, skin));
+            // Reverse index covers every pair exactly once.
+            let mut seen = vec![0u32; nl.pairs()];
+            for &p in &nl.rev_pairs { seen[p as usize] += 1; }
+            prop_assert!(seen.iter().all(|&s| s == 1));
+            for p in 0..nl.pairs() {
+                let i = nl.first[p] as usize;
+                prop_assert!(p >= nl.offsets[i] as usize && p < nl.offsets[i + 1] as usize);
+            }
+        }
+    }
+
+    #[test]
+    fn history_follows_a_permutation() {
+        let pos = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(0.009, 0.0, 0.0),
+            DVec3::new(0.05, 0.0, 0.0),
+            DVec3::new(0.059, 0.0, 0.0),
+        ];
+        let radius = vec![0.005; 4];
+        let mut nl = NeighbourList::new(0.001);
+        nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 0.011);
+        nl.build(&pos, &radius, None);
+        assert_eq!(listed(&nl), vec![(0, 1), (2, 3)]);
+        nl.history[0] = DVec3::X;
+        nl.history[1] = DVec3::Y;
+        // Reverse the slots: new k = old 3-k.
+        let map = [3u32, 2, 1, 0];
+        let perm: Vec<DVec3> = map.iter().map(|&o| pos[o as usize]).collect();
+        nl.grid.bin(&perm, DVec3::ZERO, DVec3::splat(0.1), 0.011);
+        nl.build(&perm, &radius, Some(&map));
+        assert_eq!(listed(&nl), vec![(0, 1), (2, 3)]);
+        assert_eq!(nl.history, vec![DVec3::Y, DVec3::X]);
+        // A new particle gets no history; a vanished one takes its history with it.
+        let map = [u32::MAX, 1, 2, 3];
+        nl.grid.bin(&perm, DVec3::ZERO, DVec3::splat(0.1), 0.011);
+        nl.build(&perm, &radius, Some(&map));
+        assert_eq!(nl.history, vec![DVec3::ZERO, DVec3::X]);
+    }
+}

@@ -1,0 +1,688 @@
+//! The DEM model: particles, walls, contacts and the velocity-Verlet step.
+
+use crate::contact::{
+    dashpot_weight, reduced_mass, rotate_into_plane, ContactParams, LinearSpringDashpot,
+    MindlinCoulomb, NormalLaw, TangentialLaw,
+};
+use crate::ledger::{sum_fixed_order, Energy};
+use crate::neighbour::NeighbourList;
+use crate::particles::{NewParticle, Particles};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Rebuilds between two spatial sorts of the particle arrays.
+const SORT_EVERY_BUILDS: u64 = 20;
+
+/// Box faces in the order x-, x+, y-, y+, z-, z+.
+pub const FACES: usize = 6;
+
+/// Static description of a DEM model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    pub domain_min: DVec3,
+    pub domain_max: DVec3,
+    /// Which box faces are walls (order x-, x+, y-, y+, z-, z+). A particle whose centre leaves
+    /// through an open face is removed and counted.
+    pub walls: [bool; FACES],
+    pub gravity: DVec3,
+    pub particle_contact: ContactParams,
+    pub wall_contact: ContactParams,
+    /// Largest overlap, as a fraction of the smaller diameter, before the run is declared diverged.
+    pub max_overlap: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Positions never change (a fixed bed).
+    pub frozen: bool,
+}
+
+/// Why a step could not be completed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    pub time: f64,
+    pub step: u64,
+    pub particle: u64,
+    pub position: DVec3,
+    pub what: String,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "simulation diverged at t = {:.6e} s (step {}): particle {} at ({:.6}, {:.6}, {:.6}) m: {}",
+            self.time,
+            self.step,
+            self.particle,
+            self.position.x,
+            self.position.y,
+            self.position.z,
+            self.what
+        )
+    }
+}
+
+impl std::error::Error for Divergence {}
+
+/// Result of one pair's force evaluation, gathered per particle afterwards.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairOut {
+    /// Force on the first particle; the second gets the opposite.
+    force: DVec3,
+    /// n × F_t: torque per unit lever arm, the same for both particles (DESIGN §2.1, eq. 8).
+    arm: DVec3,
+    /// Energy dissipated this step (paper eq. 19), shared half and half.
+    dissipated: f64,
+    /// Overlap over the smaller diameter, for the divergence check.
+    overlap_fraction: f64,
+}
+
+/// A DEM model over a box, generic over the contact law so the pair loop is monomorphised.
+pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = MindlinCoulomb> {
+    pub particles: Particles,
+    config: Config,
+    pair_law: (N, T),
+    wall_law: (N, T),
+    neighbours: NeighbourList,
+    pairs: Vec<PairOut>,
+    /// Tangential spring of each particle against each face.
+    wall_history: Vec<[DVec3; FACES]>,
+    time: f64,
+    steps: u64,
+    /// Energy carried out of the system by removed particles (kinetic, potential, their springs).
+    removed_energy: f64,
+    /// Dissipation booked on particles that have since been removed.
+    removed_dissipated: f64,
+    lost: u64,
+    needs_build: bool,
+}
+
+/// Laws that can be built from material constants.
+pub trait FromParams {
+    fn from_params(p: &ContactParams) -> Self;
+}
+
+impl FromParams for LinearSpringDashpot {
+    fn from_params(p: &ContactParams) -> Self {
+        Self::new(p)
+    }
+}
+
+impl FromParams for MindlinCoulomb {
+    fn from_params(p: &ContactParams) -> Self {
+        Self::new(p)
+    }
+}
+
+/// The first offending index, found deterministically whatever the thread count.
+struct FirstBad(AtomicU32);
+
+impl FirstBad {
+    fn new() -> Self {
+        Self(AtomicU32::new(u32::MAX))
+    }
+    fn flag(&self, i: usize) {
+        self.0.fetch_min(i as u32, Ordering::Relaxed);
+    }
+    fn get(&self) -> Option<usize> {
+        let v = self.0.load(Ordering::Relaxed);
+        (v != u32::MAX).then_some(v as usize)
+    }
+}
+
+impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
+    /// Creates the model and evaluates the initial forces, so that the first step starts from
+    /// a consistent state.
+    pub fn new(
+        config: Config,
+        new: impl IntoIterator<Item = NewParticle>,
+    ) -> Result<Self, Divergence> {
+        let mut particles = Particles::default();
+        for p in new {
+            particles.push(p);
+        }
+        let n = particles.len();
+        let mut sys = Self {
+            pair_law: (
+                N::from_params(&config.particle_contact),
+                T::from_params(&config.particle_contact),
+            ),
+            wall_law: (
+                N::from_params(&config.wall_contact),
+                T::from_params(&config.wall_contact),
+            ),
+            neighbours: NeighbourList::new(config.skin),
+            config,
+            particles,
+            pairs: Vec::new(),
+            wall_history: vec![[DVec3::ZERO; FACES]; n],
+            time: 0.0,
+            steps: 0,
+            removed_energy: 0.0,
+            removed_dissipated: 0.0,
+            lost: 0,
+            needs_build: true,
+        };
+        sys.rebuild(true);
+        // Initial forces from v₀: no prediction and no slip increment.
+        sys.evaluate_forces(0.0, 0.0, 0.0)?;
+        Ok(sys)
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Particles that left through open faces.
+    pub fn lost(&self) -> u64 {
+        self.lost
+    }
+
+    pub fn neighbour_builds(&self) -> u64 {
+        self.neighbours.builds()
+    }
+
+    pub fn pair_count(&self) -> usize {
+        self.neighbours.pairs()
+    }
+
+    /// Bytes held by the per-particle and per-pair arrays (for the memory budget).
+    pub fn memory_bytes(&self) -> usize {
+        let p = &self.particles;
+        let v3 = std::mem::size_of::<DVec3>();
+        let per_particle = 6 * v3 + 6 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
+        let per_pair = std::mem::size_of::<PairOut>() + v3 + 4 + 4;
+        p.len() * per_particle + self.pairs.len() * per_pair
+    }
+
+    /// Smallest contact duration over particle–particle and particle–wall contacts.
+    pub fn min_contact_time(&self) -> f64 {
+        let m = self
+            .particles
+            .mass
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if !m.is_finite() {
+            return f64::INFINITY;
+        }
+        self.pair_law
+            .0
+            .contact_time(reduced_mass(m, m))
+            .min(self.wall_law.0.contact_time(m))
+    }
+
+    /// Advances one velocity-Verlet step of `dt`.
+    ///
+    /// Order: half kick and drift; rebuild the neighbour list if a particle moved half the skin
+    /// (and remove particles that left through open faces); pair forces; per-particle gather with
+    /// walls and gravity; second half kick.
+    pub fn step(&mut self, dt: f64) -> Result<(), Divergence> {
+        if !self.config.frozen {
+            let max_disp2 = self.kick_drift(dt);
+            let escaped = self.check_faces()?;
+            if escaped {
+                self.remove_escaped();
+            }
+            if self.needs_build || max_disp2 > self.neighbours.trigger2() {
+                self.rebuild(false);
+            }
+            self.evaluate_forces(dt, 0.5 * dt, 0.5 * dt)?;
+        }
+        self.time += dt;
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the largest squared displacement since the
+    /// last neighbour build.
+    fn kick_drift(&mut self, dt: f64) -> f64 {
+        let h = 0.5 * dt;
+        let p = &mut self.particles;
+        let built = self.neighbours.pos_at_build();
+        (
+            &mut p.pos,
+            &mut p.vel,
+            &mut p.omega,
+            (&p.force, &p.torque),
+            (&p.inv_mass, &p.inv_inertia),
+        )
+            .into_par_iter()
+            .zip(built.par_iter())
+            .map(|((x, v, w, (f, t), (im, ii)), x0)| {
+                *v += h * *im * *f;
+                *w += h * *ii * *t;
+                *x += dt * *v;
+                x.distance_squared(*x0)
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
+    /// Finds particles outside the box: through a wall is a divergence, through an open face
+    /// marks them for removal (returns true).
+    fn check_faces(&self) -> Result<bool, Divergence> {
+        let (lo, hi, walls) = (
+            self.config.domain_min,
+            self.config.domain_max,
+            self.config.walls,
+        );
+        let through_wall = FirstBad::new();
+        let escaped = FirstBad::new();
+        self.particles
+            .pos
+            .par_iter()
+            .enumerate()
+            .for_each(|(i, x)| {
+                for (f, &walled) in walls.iter().enumerate() {
+                    let (a, is_max) = (f / 2, f % 2 == 1);
+                    let out = if is_max { x[a] > hi[a] } else { x[a] < lo[a] };
+                    if out || !x[a].is_finite() {
+                        if walled || !x[a].is_finite() {
+                            through_wall.flag(i);
+                        } else {
+                            escaped.flag(i);
+                        }
+                    }
+                }
+            });
+        if let Some(i) = through_wall.get() {
+            let x = self.particles.pos[i];
+            let what = if x.is_finite() {
+                "its centre passed through a wall".to_string()
+            } else {
+                "its position is not a finite number (NaN or infinite)".to_string()
+            };
+            return Err(self.divergence(i, what));
+        }
+        Ok(escaped.get().is_some())
+    }
+
+    fn divergence(&self, i: usize, what: String) -> Divergence {
+        Divergence {
+            time: self.time,
+            step: self.steps,
+            particle: self.particles.id[i],
+            position: self.particles.pos[i],
+            what,
+        }
+    }
+
+    /// Removes every particle whose centre is outside the box, booking the energy it carries.
+    fn remove_escaped(&mut self) {
+        let (lo, hi) = (self.config.domain_min, self.config.domain_max);
+        let outside = |x: DVec3| x.cmplt(lo).any() || x.cmpgt(hi).any();
+        let keep: Vec<u32> = (0..self.particles.len() as u32)
+            .filter(|&i| !outside(self.particles.pos[i as usize]))
+            .collect();
+        let gone: Vec<usize> = (0..self.particles.len())
+            .filter(|&i| outside(self.particles.pos[i]))
+            .collect();
+        self.remove(&gone, &keep);
+        self.lost += gone.len() as u64;
+    }
+
+    /// Removes the slots in `gone` (sorted), keeping `keep` (the complement, sorted).
+    fn remove(&mut self, gone: &[usize], keep: &[u32]) {
+        let g = self.config.gravity;
+        let p = &self.particles;
+        for &i in gone {
+            let m = p.mass[i];
+            self.removed_energy += 0.5 * m * p.vel[i].length_squared()
+                + 0.5 * p.omega[i].length_squared() / p.inv_inertia[i]
+                - m * g.dot(p.pos[i]);
+            self.removed_dissipated += p.dissipated[i];
+            // Springs of its contacts vanish with it.
+            let nl = &self.neighbours;
+            let own = nl.offsets[i] as usize..nl.offsets[i + 1] as usize;
+            let rev = nl.rev_pairs[nl.rev_offsets[i] as usize..nl.rev_offsets[i + 1] as usize]
+                .iter()
+                .map(|&q| q as usize);
+            for q in own.chain(rev) {
+                let (a, b) = (nl.first[q] as usize, nl.partner[q] as usize);
+                self.removed_energy += self.pair_elastic(a, b, nl.history[q]);
+            }
+            for f in 0..FACES {
+                self.removed_energy += self.wall_elastic(i, f);
+            }
+        }
+        self.permute(keep);
+    }
+
+    /// Reorders the particles (new slot k = old slot `old_of_new[k]`) and rebuilds.
+    fn permute(&mut self, old_of_new: &[u32]) {
+        self.particles.permute(old_of_new);
+        self.wall_history = old_of_new
+            .iter()
+            .map(|&o| self.wall_history[o as usize])
+            .collect();
+        self.bin();
+        self.neighbours.build(
+            &self.particles.pos,
+            &self.particles.radius,
+            Some(old_of_new),
+        );
+        self.needs_build = false;
+    }
+
+    fn bin(&mut self) {
+        let range = 2.0 * self.particles.max_radius() + self.neighbours.skin();
+        self.neighbours.grid.bin(
+            &self.particles.pos,
+            self.config.domain_min,
+            self.config.domain_max,
+            range.max(f64::MIN_POSITIVE),
+        );
+    }
+
+    /// Rebuilds the neighbour list; every few builds first sorts the particles by cell, so that
+    /// neighbours sit close in memory.
+    fn rebuild(&mut self, force_sort: bool) {
+        self.bin();
+        if force_sort || self.neighbours.builds() % SORT_EVERY_BUILDS == SORT_EVERY_BUILDS - 1 {
+            let order = self.neighbours.grid.order().to_vec();
+            self.permute(&order);
+        } else {
+            self.neighbours
+                .build(&self.particles.pos, &self.particles.radius, None);
+        }
+        self.needs_build = false;
+        self.pairs
+            .resize(self.neighbours.pairs(), PairOut::default());
+    }
+
+    /// Evaluates all forces and torques, then applies the second half kick of `kick`.
+    ///
+    /// `slip_dt` scales the tangential displacement increment (Δt in a step, 0 initially);
+    /// `predict` is the time by which the dashpots look ahead from the half-step velocity
+    /// (½Δt in a step), so that damping uses a second-order estimate of v(t+Δt).
+    fn evaluate_forces(&mut self, slip_dt: f64, predict: f64, kick: f64) -> Result<(), Divergence> {
+        self.pair_forces(slip_dt, predict)?;
+        self.gather(slip_dt, predict, kick)
+    }
+
+    fn pair_forces(&mut self, slip_dt: f64, predict: f64) -> Result<(), Divergence> {
+        let p = &self.particles;
+        let nl = &mut self.neighbours;
+        let (normal, tangential) = self.pair_law;
+        let max_overlap = self.config.max_overlap;
+        let too_deep = FirstBad::new();
+        self.pairs
+            .par_iter_mut()
+            .zip(nl.history.par_iter_mut())
+            .zip(nl.first.par_iter().zip(nl.partner.par_iter()))
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(q, ((out, hist), (&i, &j)))| {
+                *out = pair_kernel(
+                    p,
+                    (i as usize, j as usize),
+                    hist,
+                    (normal, tangential),
+                    (slip_dt, predict),
+                );
+                if out.overlap_fraction > max_overlap {
+                    too_deep.flag(q);
+                }
+            });
+        if let Some(q) = too_deep.get() {
+            let i = self.neighbours.first[q] as usize;
+            let j = self.neighbours.partner[q] as usize;
+            let gap = self.particles.radius[i] + self.particles.radius[j]
+                - self.particles.pos[i].distance(self.particles.pos[j]);
+            let dmin = 2.0 * self.particles.radius[i].min(self.particles.radius[j]);
+            return Err(self.divergence(
+                i,
+                format!(
+                    "overlap with particle {} is {:.3} of the smaller diameter, beyond run.max_overlap = {}",
+                    self.particles.id[j],
+                    gap / dmin,
+                    max_overlap
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn gather(&mut self, slip_dt: f64, predict: f64, kick: f64) -> Result<(), Divergence> {
+        let cfg = &self.config;
+        let (wall_n, wall_t) = self.wall_law;
+        let nl = &self.neighbours;
+        let pairs = &self.pairs;
+        let bad = FirstBad::new();
+        let too_deep = FirstBad::new();
+        let p = &mut self.particles;
+        (
+            (&mut p.force, &mut p.torque, &mut p.vel, &mut p.omega),
+            (&mut p.dissipated, &mut self.wall_history),
+            (&p.pos, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia),
+        )
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(
+                |(i, ((f, t, v, w), (diss, walls), (x, &r, &m, &im, &ii)))| {
+                    let mut force = m * cfg.gravity;
+                    let mut arm_sum = DVec3::ZERO;
+                    let mut d = 0.0;
+                    for o in &pairs[nl.offsets[i] as usize..nl.offsets[i + 1] as usize] {
+                        force += o.force;
+                        arm_sum += o.arm;
+                        d += o.dissipated;
+                    }
+                    for &q in
+                        &nl.rev_pairs[nl.rev_offsets[i] as usize..nl.rev_offsets[i + 1] as usize]
+                    {
+                        let o = &pairs[q as usize];
+                        force -= o.force;
+                        // The second particle's lever is r_j along −n under −F_t: r_j (n × F_t).
+                        arm_sum += o.arm;
+                        d += o.dissipated;
+                    }
+                    let mut torque = r * arm_sum;
+                    let mut dw = 0.0;
+                    let vp = *v + predict * im * *f;
+                    let wp = *w + predict * ii * *t;
+                    for (face, hist) in walls.iter_mut().enumerate() {
+                        if !cfg.walls[face] {
+                            continue;
+                        }
+                        let (a, is_max) = (face / 2, face % 2 == 1);
+                        let gap = if is_max {
+                            cfg.domain_max[a] - x[a]
+                        } else {
+                            x[a] - cfg.domain_min[a]
+                        };
+                        let overlap = r - gap;
+                        let mut n = DVec3::ZERO;
+                        n[a] = if is_max { 1.0 } else { -1.0 };
+                        let closing = vp.dot(n);
+                        if overlap <= 0.0 && *hist != DVec3::ZERO {
+                            dw += wall_t.elastic_energy(*hist);
+                            *hist = DVec3::ZERO;
+                        }
+                        let weight = dashpot_weight(overlap, closing, slip_dt);
+                        if overlap <= 0.0 {
+                            if weight > 0.0 {
+                                let nr = wall_n.respond(overlap, closing, m, weight);
+                                force -= nr.force * n;
+                                dw += nr.power * slip_dt;
+                            }
+                            continue;
+                        }
+                        if overlap > max_overlap_wall(cfg, r) {
+                            too_deep.flag(i);
+                        }
+                        let rel_h = *v + r * w.cross(n);
+                        let rel_p = vp + r * wp.cross(n);
+                        let nr = wall_n.respond(overlap, closing, m, weight);
+                        let slip_h = rel_h - n * rel_h.dot(n);
+                        let slip_p = rel_p - n * closing;
+                        let tr =
+                            wall_t.respond(hist, slip_h * slip_dt, slip_p, nr.force, m, slip_dt);
+                        force += -nr.force * n + tr.force;
+                        torque += r * n.cross(tr.force);
+                        dw += nr.power * slip_dt + tr.dissipated;
+                    }
+                    *diss += 0.5 * d + dw;
+                    *f = force;
+                    *t = torque;
+                    *v += kick * im * force;
+                    *w += kick * ii * torque;
+                    if !(v.is_finite() && w.is_finite()) {
+                        bad.flag(i);
+                    }
+                },
+            );
+        if let Some(i) = bad.get() {
+            return Err(self.divergence(i, "its velocity is not a finite number".into()));
+        }
+        if let Some(i) = too_deep.get() {
+            let what = format!(
+                "its overlap with a wall is beyond run.max_overlap = {} of its diameter",
+                self.config.max_overlap
+            );
+            return Err(self.divergence(i, what));
+        }
+        Ok(())
+    }
+}
+
+/// Forces of one particle pair (paper eqs. 8–13), i < j, n from i to j.
+///
+/// The slip increment uses the half-step velocities, which are exactly the motion of this step;
+/// the dashpots use the velocities predicted to the end of the step.
+#[inline(always)]
+fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
+    p: &Particles,
+    (i, j): (usize, usize),
+    hist: &mut DVec3,
+    (normal, tangential): (N, T),
+    (slip_dt, predict): (f64, f64),
+) -> PairOut {
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let d = p.pos[j] - p.pos[i];
+    let dist2 = d.length_squared();
+    let reach = ri + rj;
+    let vi = p.vel[i] + predict * p.inv_mass[i] * p.force[i];
+    let vj = p.vel[j] + predict * p.inv_mass[j] * p.force[j];
+    let mut out = PairOut::default();
+    if dist2 >= reach * reach {
+        // Apart: a spring left over from the contact is released as dissipation.
+        if *hist != DVec3::ZERO {
+            out.dissipated = tangential.elastic_energy(*hist);
+            *hist = DVec3::ZERO;
+        }
+        // Within half a step of touching, the dashpot acts for part of the step.
+        let reach_dashpot = reach + 0.5 * slip_dt * (vi - vj).length();
+        if dist2 >= reach_dashpot * reach_dashpot {
+            return out;
+        }
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let overlap = reach - dist;
+    let m_eff = reduced_mass(p.mass[i], p.mass[j]);
+    let closing = (vi - vj).dot(n);
+    let weight = dashpot_weight(overlap, closing, slip_dt);
+    let nr = normal.respond(overlap, closing, m_eff, weight);
+    out.force = -nr.force * n;
+    out.dissipated += nr.power * slip_dt;
+    if overlap <= 0.0 {
+        return out;
+    }
+    out.overlap_fraction = overlap / (2.0 * ri.min(rj));
+    let rel = |vi: DVec3, vj: DVec3, wi: DVec3, wj: DVec3| vi - vj + (ri * wi + rj * wj).cross(n);
+    let rel_h = rel(p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
+    let rel_p = rel(
+        vi,
+        vj,
+        p.omega[i] + predict * p.inv_inertia[i] * p.torque[i],
+        p.omega[j] + predict * p.inv_inertia[j] * p.torque[j],
+    );
+    *hist = rotate_into_plane(*hist, n);
+    let slip_h = rel_h - n * rel_h.dot(n);
+    let slip_p = rel_p - n * closing;
+    let tr = tangential.respond(hist, slip_h * slip_dt, slip_p, nr.force, m_eff, slip_dt);
+    out.force += tr.force;
+    out.arm = n.cross(tr.force);
+    out.dissipated += tr.dissipated;
+    out
+}
+
+/// Deepest wall overlap allowed for a particle of radius `r`.
+#[inline(always)]
+fn max_overlap_wall(cfg: &Config, r: f64) -> f64 {
+    cfg.max_overlap * 2.0 * r
+}
+
+impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
+    /// Energy stored in the springs of pair (i, j) with tangential history `hist`.
+    fn pair_elastic(&self, i: usize, j: usize, hist: DVec3) -> f64 {
+        let p = &self.particles;
+        let overlap = p.radius[i] + p.radius[j] - p.pos[i].distance(p.pos[j]);
+        if overlap <= 0.0 {
+            return self.pair_law.1.elastic_energy(hist);
+        }
+        self.pair_law.0.elastic_energy(overlap) + self.pair_law.1.elastic_energy(hist)
+    }
+
+    /// Energy stored in the springs of particle i against face f.
+    fn wall_elastic(&self, i: usize, f: usize) -> f64 {
+        if !self.config.walls[f] {
+            return 0.0;
+        }
+        let (a, is_max) = (f / 2, f % 2 == 1);
+        let x = self.particles.pos[i][a];
+        let gap = if is_max {
+            self.config.domain_max[a] - x
+        } else {
+            x - self.config.domain_min[a]
+        };
+        let overlap = self.particles.radius[i] - gap;
+        let spring = if overlap > 0.0 {
+            self.wall_law.0.elastic_energy(overlap)
+        } else {
+            0.0
+        };
+        spring + self.wall_law.1.elastic_energy(self.wall_history[i][f])
+    }
+
+    /// Reads the ledger. Sums run in a fixed order, so the result is the same for any thread count.
+    pub fn energy(&self) -> Energy {
+        let p = &self.particles;
+        let g = self.config.gravity;
+        let n = p.len();
+        let nl = &self.neighbours;
+        Energy {
+            translational: sum_fixed_order(n, |i| 0.5 * p.mass[i] * p.vel[i].length_squared()),
+            rotational: sum_fixed_order(n, |i| {
+                0.5 * p.omega[i].length_squared() / p.inv_inertia[i]
+            }),
+            potential: sum_fixed_order(n, |i| -p.mass[i] * g.dot(p.pos[i])),
+            elastic: sum_fixed_order(nl.pairs(), |q| {
+                self.pair_elastic(nl.first[q] as usize, nl.partner[q] as usize, nl.history[q])
+            }) + sum_fixed_order(n, |i| (0..FACES).map(|f| self.wall_elastic(i, f)).sum()),
+            dissipated: sum_fixed_order(n, |i| p.dissipated[i]) + self.removed_dissipated,
+            removed: self.removed_energy,
+        }
+    }
+
+    /// Inserts particles; the neighbour list is rebuilt before the next force evaluation.
+    pub fn add_particles(&mut self, new: impl IntoIterator<Item = NewParticle>) {
+        for p in new {
+            self.particles.push(p);
+            self.wall_history.push([DVec3::ZERO; FACES]);
+        }
+        self.needs_build = true;
+    }
+}

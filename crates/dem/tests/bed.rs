@@ -1,0 +1,70 @@
+//! Many-particle checks on a settling bed: energy closure and thread-count determinism.
+
+mod common;
+use common::*;
+
+/// Ledger closure (DESIGN §2.2): kinetic + potential + elastic + dissipated is constant while a
+/// bed pours and settles, to within 1% of the energy released.
+#[test]
+fn ledger_closes_on_a_settling_bed() {
+    let mut sys = lattice_bed(12, 8, 7);
+    let dt = 1e-5;
+    let e0 = sys.energy();
+    let mut worst: f64 = 0.0;
+    for _ in 0..20 {
+        for _ in 0..500 {
+            sys.step(dt).unwrap();
+        }
+        let e = sys.energy();
+        worst = worst.max((e.total() - e0.total()).abs());
+    }
+    let e = sys.energy();
+    let released =
+        e0.kinetic() + e0.potential + e0.elastic - (e.kinetic() + e.potential + e.elastic);
+    assert!(
+        released > 0.5 * (e0.kinetic() + 0.0),
+        "the bed must have settled: {e:?}"
+    );
+    assert!(e.dissipated > 0.0);
+    assert!(
+        worst < 0.01 * released,
+        "closure error {worst} J vs released {released} J"
+    );
+    eprintln!(
+        "released {released:.4e} J, worst closure error {worst:.3e} J ({:.3}%)",
+        100.0 * worst / released
+    );
+}
+
+/// Same input, 1, 2 or 4 threads: bit-identical state (rapier's parallel-parity test).
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sys = lattice_bed(16, 10, 3);
+            for _ in 0..3000 {
+                sys.step(1e-5).unwrap();
+            }
+            let p = &sys.particles;
+            let mut state: Vec<(u64, [u64; 9])> = (0..p.len())
+                .map(|i| {
+                    let b = |v: glam::DVec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+                    let (x, v, w) = (b(p.pos[i]), b(p.vel[i]), b(p.omega[i]));
+                    (
+                        p.id[i],
+                        [x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2]],
+                    )
+                })
+                .collect();
+            state.sort();
+            (state, sys.energy().total().to_bits())
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(4));
+}

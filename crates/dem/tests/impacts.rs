@@ -1,0 +1,233 @@
+//! Binary impacts against closed-form answers (DESIGN §2.1).
+//!
+//! Normal restitution and contact duration of the linear spring-dashpot with reduced-mass
+//! damping, and oblique impact in gross sliding against rigid-body impulse theory.
+
+mod common;
+use common::*;
+use dem::contact::{reduced_mass, LinearSpringDashpot, NormalLaw};
+use glam::DVec3;
+
+/// Contact duration found from the overlap crossing zero, interpolated between steps.
+struct Crossing {
+    start: Option<f64>,
+    end: Option<f64>,
+}
+
+fn wall_impact(e: f64, gap: f64) -> (f64, f64, f64) {
+    let mut walls = [false; 6];
+    walls[4] = true; // z-
+    let cfg = config(e, 0.3, walls);
+    let r = 0.5 * D;
+    let z0 = -0.5 + r + gap;
+    let v0 = 1.0;
+    let mut sys: dem::System = dem::System::new(
+        cfg,
+        [particle(
+            0,
+            DVec3::new(0.0, 0.0, z0),
+            DVec3::new(0.0, 0.0, -v0),
+            DVec3::ZERO,
+        )],
+    )
+    .unwrap();
+    let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(mass());
+    let dt = tc / 50.0;
+    let gap = |s: &dem::System| s.particles.pos[0].z - (-0.5) - r;
+    let mut c = Crossing {
+        start: None,
+        end: None,
+    };
+    let mut prev = gap(&sys);
+    let mut t = 0.0;
+    while c.end.is_none() {
+        sys.step(dt).unwrap();
+        t += dt;
+        let g = gap(&sys);
+        if prev > 0.0 && g <= 0.0 {
+            c.start = Some(t - dt * g / (g - prev));
+        }
+        if prev <= 0.0 && g > 0.0 {
+            c.end = Some(t - dt * g / (g - prev));
+        }
+        prev = g;
+        assert!(t < 100.0 * tc);
+    }
+    let v1 = sys.particles.vel[0].z;
+    (v1 / v0, c.end.unwrap() - c.start.unwrap(), tc)
+}
+
+fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
+    let cfg = config(e, 0.3, [false; 6]);
+    let v0 = 0.5;
+    let x0 = 0.5 * D + gap;
+    let mut sys: dem::System = dem::System::new(
+        cfg,
+        [
+            particle(
+                0,
+                DVec3::new(-x0, 0.0, 0.0),
+                DVec3::new(v0, 0.0, 0.0),
+                DVec3::ZERO,
+            ),
+            particle(
+                1,
+                DVec3::new(x0, 0.0, 0.0),
+                DVec3::new(-v0, 0.0, 0.0),
+                DVec3::ZERO,
+            ),
+        ],
+    )
+    .unwrap();
+    let m = mass();
+    let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(reduced_mass(m, m));
+    assert!((sys.min_contact_time() - tc).abs() < 1e-15 || sys.min_contact_time() < tc);
+    let dt = tc / 50.0;
+    let gap = |s: &dem::System| s.particles.pos[0].distance(s.particles.pos[1]) - D;
+    let (mut start, mut end) = (None, None);
+    let mut prev = gap(&sys);
+    let mut t = 0.0;
+    while end.is_none() {
+        sys.step(dt).unwrap();
+        t += dt;
+        let g = gap(&sys);
+        if prev > 0.0 && g <= 0.0 {
+            start = Some(t - dt * g / (g - prev));
+        }
+        if prev <= 0.0 && g > 0.0 {
+            end = Some(t - dt * g / (g - prev));
+        }
+        prev = g;
+        assert!(t < 100.0 * tc);
+    }
+    let rel_after = sys.particles.vel[1].x - sys.particles.vel[0].x;
+    (rel_after / (2.0 * v0), end.unwrap() - start.unwrap(), tc)
+}
+
+/// Gaps before impact, chosen so that contact starts at different phases within a step.
+///
+/// The dashpot force jumps to η v at contact onset and end, so without the weighting of
+/// `dem::contact::dashpot_weight` the discrete rebound would depend on the phase (up to 5% for
+/// e = 0.3 at Δt = t_c/50).
+const GAPS: [f64; 3] = [0.37e-4, 1.13e-4, 2.71e-4];
+
+#[test]
+fn restitution_particle_wall() {
+    for (e, gap) in [0.3, 0.9].into_iter().flat_map(|e| GAPS.map(|g| (e, g))) {
+        let (measured, duration, tc) = wall_impact(e, gap);
+        assert!(
+            (measured / e - 1.0).abs() < 0.01,
+            "e = {e}, gap {gap}: measured {measured}"
+        );
+        eprintln!(
+            "e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
+            duration / tc
+        );
+        assert!(
+            (duration / tc - 1.0).abs() < 0.02,
+            "e = {e}: duration {duration} vs t_c {tc}"
+        );
+    }
+}
+
+#[test]
+fn restitution_particle_particle() {
+    for (e, gap) in [0.3, 0.9].into_iter().flat_map(|e| GAPS.map(|g| (e, g))) {
+        let (measured, duration, tc) = pair_impact(e, gap);
+        assert!(
+            (measured / e - 1.0).abs() < 0.01,
+            "e = {e}, gap {gap}: measured {measured}"
+        );
+        eprintln!(
+            "e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
+            duration / tc
+        );
+        assert!(
+            (duration / tc - 1.0).abs() < 0.02,
+            "e = {e}: duration {duration} vs t_c {tc}"
+        );
+    }
+}
+
+/// Oblique impact on a wall in gross sliding (tan θ > 7μ(1+e)/2): rigid-body impulse theory
+/// gives v_t'/v_t = 1 − μ(1+e)/tan θ and ω' = 5μ(1+e)v_n/(2R).
+#[test]
+fn oblique_impact_gross_sliding() {
+    let (e, mu) = (0.9, 0.3);
+    for tan_theta in [3.0, 6.0] {
+        let mut walls = [false; 6];
+        walls[4] = true;
+        let cfg = config(e, mu, walls);
+        let r = 0.5 * D;
+        let vn = 1.0;
+        let vt = vn * tan_theta;
+        let mut sys: dem::System = dem::System::new(
+            cfg,
+            [particle(
+                0,
+                DVec3::new(0.0, 0.0, -0.5 + r + 1e-5),
+                DVec3::new(vt, 0.0, -vn),
+                DVec3::ZERO,
+            )],
+        )
+        .unwrap();
+        let dt = sys.min_contact_time() / 50.0;
+        run_until(&mut sys, dt, 10_000, |s| {
+            s.particles.vel[0].z > 0.0 && s.particles.pos[0].z > -0.5 + r + 1e-5
+        });
+        let v = sys.particles.vel[0];
+        let w = sys.particles.omega[0];
+        let et = v.x / vt;
+        let et_theory = 1.0 - mu * (1.0 + e) / tan_theta;
+        assert!(
+            (et / et_theory - 1.0).abs() < 0.02,
+            "tanθ {tan_theta}: e_t {et} vs {et_theory}"
+        );
+        // Sliding along +x on the floor (n = −z): friction −x at the contact point spins ω_y > 0 (towards rolling).
+        let w_theory = 5.0 * mu * (1.0 + e) * vn / (2.0 * r);
+        assert!(
+            (w.y / w_theory - 1.0).abs() < 0.02,
+            "tanθ {tan_theta}: ω {} vs {w_theory}",
+            w.y
+        );
+        assert!(w.x.abs() < 1e-9 && w.z.abs() < 1e-9);
+    }
+}
+
+/// Pair forces obey Newton's third law exactly and conserve linear momentum, including
+/// tangential forces with spin.
+#[test]
+fn newton_third_law_and_momentum() {
+    let cfg = config(0.5, 0.3, [false; 6]);
+    let x0 = 0.5 * D - 1e-4;
+    let mut sys: dem::System = dem::System::new(
+        cfg,
+        [
+            particle(
+                0,
+                DVec3::new(-x0, 0.0, 0.0),
+                DVec3::new(0.3, 0.2, -0.1),
+                DVec3::new(5.0, -3.0, 1.0),
+            ),
+            particle(
+                1,
+                DVec3::new(x0, 0.001, 0.0),
+                DVec3::new(-0.3, 0.0, 0.4),
+                DVec3::new(-2.0, 0.0, 7.0),
+            ),
+        ],
+    )
+    .unwrap();
+    let dt = sys.min_contact_time() / 50.0;
+    let p0 =
+        sys.particles.vel[0] * sys.particles.mass[0] + sys.particles.vel[1] * sys.particles.mass[1];
+    for _ in 0..20 {
+        sys.step(dt).unwrap();
+        let f = &sys.particles.force;
+        assert_eq!(f[0], -f[1], "forces must be exactly opposite");
+        assert!(f[0].length() > 0.0);
+        let p = sys.particles.vel[0] * sys.particles.mass[0]
+            + sys.particles.vel[1] * sys.particles.mass[1];
+        assert!((p - p0).length() < 1e-15);
+    }
+}
