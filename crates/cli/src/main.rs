@@ -1,1 +1,150 @@
-fn main() {}
+//! `raceway`: the command line. Parses arguments, sets up threads and the progress bar, and maps
+//! failures to exit codes: 2 for bad input, 1 for a failure during the run.
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::build::prepare;
+use sim::run::{run, Progress};
+use sim::scenario::{self, ScenarioError};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "raceway", version, about = "CFD-DEM simulation of raceways in front of tuyeres")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write its outputs.
+    Run {
+        scenario: PathBuf,
+        /// Output directory (default: runs/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scalar key by its dotted path, e.g. run.end_time=0.5.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scenario and print the derived numbers, without running.
+    Check {
+        scenario: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    match Cli::parse().command {
+        Command::Run {
+            scenario,
+            out,
+            sets,
+            threads,
+            quiet,
+        } => run_command(&scenario, out, &sets, threads, quiet),
+        Command::Check { scenario, sets } => check_command(&scenario, &sets),
+    }
+}
+
+fn bad_input(e: ScenarioError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(2)
+}
+
+fn check_command(path: &Path, sets: &[String]) -> ExitCode {
+    let sc = match scenario::load(path, sets) {
+        Ok(sc) => sc,
+        Err(e) => return bad_input(e),
+    };
+    let prepared = match prepare(&sc) {
+        Ok(p) => p,
+        Err(e) => return bad_input(e),
+    };
+    let d = &prepared.derived;
+    println!("scenario        {}", sc.name);
+    println!("particles       {}", d.particles);
+    println!("total mass      {:.6e} kg", d.total_mass);
+    println!("contact time    {:.6e} s (shortest, particle-particle or wall)", d.contact_time);
+    println!("time step       {:.6e} s (t_c/{:.1})", d.dt, 1.0 / d.dt_over_contact_time);
+    println!("steps           {}", d.steps);
+    println!("verlet skin     {:.6e} m", d.skin);
+    ExitCode::SUCCESS
+}
+
+fn run_command(
+    path: &Path,
+    out: Option<PathBuf>,
+    sets: &[String],
+    threads: Option<usize>,
+    quiet: bool,
+) -> ExitCode {
+    if let Some(n) = threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::from(2);
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    let sc = match scenario::load(path, sets) {
+        Ok(sc) => sc,
+        Err(e) => return bad_input(e),
+    };
+    let prepared = match prepare(&sc) {
+        Ok(p) => p,
+        Err(e) => return bad_input(e),
+    };
+    let out = out.unwrap_or_else(|| Path::new("runs").join(&sc.name));
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {msg} ETA {eta}")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+        bar
+    });
+    let mut report = |p: &Progress| {
+        if let Some(bar) = &bar {
+            bar.set_position((1000.0 * p.time / p.end_time) as u64);
+            bar.set_message(format!(
+                "t = {:.4}/{} s, {:.2e} particle-steps/s",
+                p.time, p.end_time, p.particle_steps_per_second
+            ));
+        }
+    };
+    let result = run(&sc, prepared, &out, &mut report);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    match result {
+        Ok(o) => {
+            if !quiet {
+                eprintln!(
+                    "done: {} steps in {:.1} s ({:.3e} particle-steps/s); output in {}",
+                    o.steps,
+                    o.wall_seconds,
+                    o.particle_steps_per_second,
+                    out.display()
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}; the output written so far is kept in {}", out.display());
+            ExitCode::from(1)
+        }
+    }
+}

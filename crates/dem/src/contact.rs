@@ -11,6 +11,7 @@ pub const MINDLIN_RATIO: f64 = 2.0 * (1.0 - 0.3) / (2.0 - 0.3);
 
 /// Material constants of one kind of contact (particle–particle or particle–wall).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ContactParams {
     /// k_n, N/m.
     pub stiffness: f64,
@@ -19,7 +20,12 @@ pub struct ContactParams {
     /// Coulomb coefficient μ.
     pub friction: f64,
     /// k_t/k_n.
+    #[serde(default = "mindlin_ratio")]
     pub stiffness_ratio: f64,
+}
+
+fn mindlin_ratio() -> f64 {
+    MINDLIN_RATIO
 }
 
 /// Damping ratio γ = α/√(1+α²) with α = −ln(e)/π (paper eq. 12).

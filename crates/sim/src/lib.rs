@@ -1,1 +1,8 @@
-//! sim
+//! The simulation around the engines: the scenario schema, initial conditions, the run loop with
+//! its output schedules, and the output writers.
+
+pub mod build;
+pub mod fill;
+pub mod output;
+pub mod run;
+pub mod scenario;

@@ -1,0 +1,221 @@
+//! Seeded random, non-overlapping placement of particles in a region.
+//!
+//! Random sequential addition jams near 38% solids, below what users ask of a fill region (the
+//! contract's own example asks 50%). So the fill picks sites of a face-centred cubic lattice,
+//! with the widest spacing that still offers enough free sites, takes a random subset of them,
+//! and moves each by a random vector shorter than half the spare gap: no two can overlap, any
+//! solids fraction up to ~70% is reachable, and 10^5 particles take milliseconds.
+
+use glam::DVec3;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Why a fill could not be placed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FillError {
+    pub free_sites: usize,
+}
+
+/// Centres of `count` spheres of diameter `d` inside [lo, hi] (whole spheres inside), not
+/// overlapping `existing` (centre, radius) spheres, drawn from the seeded generator.
+pub fn fill_region(
+    lo: DVec3,
+    hi: DVec3,
+    d: f64,
+    count: usize,
+    existing: &[(DVec3, f64)],
+    seed: u64,
+) -> Result<Vec<DVec3>, FillError> {
+    let r = 0.5 * d;
+    let (a, b) = (lo + DVec3::splat(r), hi - DVec3::splat(r));
+    if count == 0 {
+        return Ok(Vec::new());
+    }
+    if a.cmpgt(b).any() {
+        return Err(FillError { free_sites: 0 });
+    }
+    let blocker = Blockers::new(existing, d);
+    // Widest spacing first: the volume per particle sets an upper bound.
+    let volume = (b - a + DVec3::splat(d)).element_product();
+    let mut spacing = ((volume / count as f64) * std::f64::consts::SQRT_2).cbrt() * 1.2;
+    spacing = spacing.max(d * 1.0001);
+    let mut best = 0;
+    loop {
+        let sites = fcc_sites(a, b, spacing, |p| !blocker.blocks(p, r));
+        best = best.max(sites.len());
+        if sites.len() >= count {
+            return Ok(pick(sites, count, spacing - d, a, b, seed));
+        }
+        if spacing <= d * 1.0001 {
+            return Err(FillError { free_sites: best });
+        }
+        spacing = (spacing * 0.99).max(d * 1.0001);
+    }
+}
+
+/// Random subset of `sites`, each jittered inside a ball of radius `spare`/2 and kept in [a, b].
+fn pick(mut sites: Vec<DVec3>, count: usize, spare: f64, a: DVec3, b: DVec3, seed: u64) -> Vec<DVec3> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (chosen, _) = sites.partial_shuffle(&mut rng, count);
+    let radius = 0.5 * spare * 0.999;
+    let mut out: Vec<DVec3> = chosen
+        .iter()
+        .map(|&s| {
+            let j = loop {
+                let v = DVec3::new(
+                    rng.gen_range(-1.0..1.0),
+                    rng.gen_range(-1.0..1.0),
+                    rng.gen_range(-1.0..1.0),
+                );
+                if v.length_squared() <= 1.0 {
+                    break v;
+                }
+            };
+            (s + radius * j).clamp(a, b)
+        })
+        .collect();
+    // Fill bottom-up in id order: ids then read like a pour.
+    out.sort_by(|p, q| p.z.total_cmp(&q.z).then(p.y.total_cmp(&q.y)).then(p.x.total_cmp(&q.x)));
+    out
+}
+
+/// FCC lattice points with nearest-neighbour distance `s` inside [a, b], where `keep` holds.
+fn fcc_sites(a: DVec3, b: DVec3, s: f64, keep: impl Fn(DVec3) -> bool) -> Vec<DVec3> {
+    let c = s * std::f64::consts::SQRT_2; // cubic cell edge
+    let basis = [
+        DVec3::ZERO,
+        DVec3::new(0.5, 0.5, 0.0),
+        DVec3::new(0.5, 0.0, 0.5),
+        DVec3::new(0.0, 0.5, 0.5),
+    ];
+    let n = ((b - a) / c).floor().as_uvec3() + glam::UVec3::ONE;
+    // Centre the lattice in the region so the spare room is shared by both sides.
+    let used = DVec3::new(
+        (n.x as f64 - 0.5) * c,
+        (n.y as f64 - 0.5) * c,
+        (n.z as f64 - 0.5) * c,
+    );
+    let offset = a + ((b - a - used) * 0.5).max(DVec3::ZERO);
+    let mut out = Vec::new();
+    for k in 0..=n.z {
+        for j in 0..=n.y {
+            for i in 0..=n.x {
+                for o in basis {
+                    let p = offset + (DVec3::new(i as f64, j as f64, k as f64) + o) * c;
+                    let p = DVec3::new(
+                        if b.x == a.x { a.x } else { p.x },
+                        if b.y == a.y { a.y } else { p.y },
+                        if b.z == a.z { a.z } else { p.z },
+                    );
+                    if p.cmpge(a).all() && p.cmple(b).all() && keep(p) {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+    }
+    out.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(p.z.total_cmp(&q.z)));
+    out.dedup();
+    out
+}
+
+/// Spheres already placed, hashed on a grid for fast overlap queries.
+struct Blockers<'a> {
+    spheres: &'a [(DVec3, f64)],
+    cell: f64,
+    map: std::collections::BTreeMap<(i64, i64, i64), Vec<usize>>,
+    rmax: f64,
+}
+
+impl<'a> Blockers<'a> {
+    fn new(spheres: &'a [(DVec3, f64)], d: f64) -> Self {
+        let rmax = spheres.iter().map(|s| s.1).fold(0.0, f64::max);
+        let cell = (2.0 * rmax).max(d);
+        let mut map: std::collections::BTreeMap<_, Vec<usize>> = Default::default();
+        for (k, (c, _)) in spheres.iter().enumerate() {
+            map.entry(Self::key(*c, cell)).or_default().push(k);
+        }
+        Self { spheres, cell, map, rmax }
+    }
+
+    fn key(p: DVec3, cell: f64) -> (i64, i64, i64) {
+        let k = (p / cell).floor();
+        (k.x as i64, k.y as i64, k.z as i64)
+    }
+
+    fn blocks(&self, p: DVec3, r: f64) -> bool {
+        if self.spheres.is_empty() {
+            return false;
+        }
+        let reach = ((r + self.rmax) / self.cell).ceil() as i64;
+        let (x, y, z) = Self::key(p, self.cell);
+        for dz in -reach..=reach {
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    if let Some(list) = self.map.get(&(x + dx, y + dy, z + dz)) {
+                        for &k in list {
+                            let (c, rc) = self.spheres[k];
+                            if c.distance_squared(p) < (r + rc) * (r + rc) {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn min_gap(ps: &[DVec3], d: f64) -> f64 {
+        let mut g = f64::INFINITY;
+        for i in 0..ps.len() {
+            for j in i + 1..ps.len() {
+                g = g.min(ps[i].distance(ps[j]) - d);
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn dense_fill_in_a_slot_does_not_overlap() {
+        // The contract's example density: 50% solids in a 5-particle-deep slot.
+        let (lo, hi, d) = (DVec3::ZERO, DVec3::new(0.06, 0.03, 0.1), 0.006);
+        let volume = 0.06 * 0.03 * 0.1;
+        let count = (0.5 * volume / (std::f64::consts::PI * d * d * d / 6.0)) as usize;
+        let ps = fill_region(lo, hi, d, count, &[], 1).unwrap();
+        assert_eq!(ps.len(), count);
+        assert!(min_gap(&ps, d) > 0.0);
+        let r = 0.5 * d;
+        assert!(ps.iter().all(|p| p.cmpge(lo + r).all() && p.cmple(hi - r).all()));
+    }
+
+    #[test]
+    fn same_seed_same_fill_other_seed_other_fill() {
+        let (lo, hi) = (DVec3::ZERO, DVec3::splat(0.05));
+        let a = fill_region(lo, hi, 0.005, 100, &[], 7).unwrap();
+        assert_eq!(a, fill_region(lo, hi, 0.005, 100, &[], 7).unwrap());
+        assert_ne!(a, fill_region(lo, hi, 0.005, 100, &[], 8).unwrap());
+    }
+
+    #[test]
+    fn avoids_existing_particles_and_reports_overfull() {
+        let (lo, hi, d) = (DVec3::ZERO, DVec3::splat(0.03), 0.006);
+        let existing = [(DVec3::splat(0.015), 0.006)];
+        let ps = fill_region(lo, hi, d, 20, &existing, 3).unwrap();
+        assert!(ps.iter().all(|p| p.distance(existing[0].0) >= 0.009));
+        let err = fill_region(lo, hi, d, 10_000, &[], 3).unwrap_err();
+        assert!(err.free_sites > 0 && err.free_sites < 10_000);
+    }
+
+    #[test]
+    fn a_hundred_thousand_particles_fill_fast_enough() {
+        let ps = fill_region(DVec3::ZERO, DVec3::new(0.5, 0.1, 0.6), 0.006, 100_000, &[], 1).unwrap();
+        assert_eq!(ps.len(), 100_000);
+    }
+}

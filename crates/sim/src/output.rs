@@ -1,0 +1,209 @@
+//! Output writers: `series.csv`, `tracks.csv`, VTK snapshots and `summary.json`.
+//!
+//! Rows are flushed as they are written, so a run that stops keeps everything up to its last row.
+//! Whole files (snapshots, the summary) are written to a temporary name and renamed.
+
+use dem::{Energy, System};
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use vtkxml::{Array, Data, PvdSeries};
+
+/// Columns of `series.csv`, in order (the pinned ones of the contract first).
+pub const SERIES_COLUMNS: [&str; 10] = [
+    "time",
+    "particles",
+    "kinetic_energy",
+    "rotational_energy",
+    "potential_energy",
+    "elastic_energy",
+    "dissipated_energy",
+    "removed_energy",
+    "ledger_total",
+    "particles_lost",
+];
+
+/// An I/O failure with the path it concerns.
+#[derive(Debug)]
+pub struct OutputError {
+    pub path: PathBuf,
+    pub source: io::Error,
+}
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.source)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+pub(crate) fn at(path: &Path) -> impl Fn(io::Error) -> OutputError + '_ {
+    move |source| OutputError {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A CSV file written row by row.
+struct Csv {
+    path: PathBuf,
+    w: BufWriter<File>,
+}
+
+impl Csv {
+    fn create(path: PathBuf, header: &[&str]) -> Result<Self, OutputError> {
+        let f = File::create(&path).map_err(at(&path))?;
+        let mut csv = Self {
+            w: BufWriter::new(f),
+            path,
+        };
+        csv.row(|w| write!(w, "{}", header.join(",")))?;
+        Ok(csv)
+    }
+
+    fn row(&mut self, f: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), OutputError> {
+        let r = f(&mut self.w).and_then(|_| writeln!(self.w));
+        r.map_err(at(&self.path))
+    }
+
+    fn flush(&mut self) -> Result<(), OutputError> {
+        self.w.flush().map_err(at(&self.path))
+    }
+}
+
+/// All the files of one run directory.
+pub struct Writers {
+    series: Csv,
+    tracks: Option<(Csv, Vec<u64>)>,
+    snapshots: Option<(PathBuf, PvdSeries, usize)>,
+}
+
+impl Writers {
+    /// Creates the output directory and opens its files.
+    pub fn create(dir: &Path, track: &[u64], snapshots: bool) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir).map_err(at(dir))?;
+        let series = Csv::create(dir.join("series.csv"), &SERIES_COLUMNS)?;
+        let tracks = if track.is_empty() {
+            None
+        } else {
+            let header = ["time", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"];
+            Some((Csv::create(dir.join("tracks.csv"), &header)?, track.to_vec()))
+        };
+        let snapshots = if snapshots {
+            let sdir = dir.join("snapshots");
+            std::fs::create_dir_all(&sdir).map_err(at(&sdir))?;
+            let pvd = PvdSeries::new(sdir.join("particles.pvd"));
+            Some((sdir, pvd, 0))
+        } else {
+            None
+        };
+        Ok(Self {
+            series,
+            tracks,
+            snapshots,
+        })
+    }
+
+    pub fn series_row(&mut self, sys: &System, e: &Energy) -> Result<(), OutputError> {
+        let n = sys.particles.len();
+        self.series.row(|w| {
+            write!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{}",
+                sys.time(),
+                n,
+                e.kinetic(),
+                e.rotational,
+                e.potential,
+                e.elastic,
+                e.dissipated,
+                e.removed,
+                e.total(),
+                sys.lost()
+            )
+        })?;
+        self.series.flush()
+    }
+
+    pub fn track_rows(&mut self, sys: &System) -> Result<(), OutputError> {
+        let Some((csv, ids)) = &mut self.tracks else {
+            return Ok(());
+        };
+        let p = &sys.particles;
+        let mut slot = vec![usize::MAX; ids.len()];
+        for (i, id) in p.id.iter().enumerate() {
+            if let Some(k) = ids.iter().position(|t| t == id) {
+                slot[k] = i;
+            }
+        }
+        for (k, &i) in slot.iter().enumerate() {
+            if i == usize::MAX {
+                continue; // removed from the system
+            }
+            let (x, v, w) = (p.pos[i], p.vel[i], p.omega[i]);
+            csv.row(|out| {
+                write!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    sys.time(),
+                    ids[k],
+                    x.x,
+                    x.y,
+                    x.z,
+                    v.x,
+                    v.y,
+                    v.z,
+                    w.x,
+                    w.y,
+                    w.z
+                )
+            })?;
+        }
+        Ok(())
+    }
+
+    pub fn snapshot(&mut self, sys: &System) -> Result<(), OutputError> {
+        let Some((dir, pvd, index)) = &mut self.snapshots else {
+            return Ok(());
+        };
+        let p = &sys.particles;
+        let name = format!("particles_{:06}.vtp", *index);
+        let path = dir.join(&name);
+        let pts: Vec<[f64; 3]> = p.pos.iter().map(|v| v.to_array()).collect();
+        let vel: Vec<[f64; 3]> = p.vel.iter().map(|v| v.to_array()).collect();
+        let omega: Vec<[f64; 3]> = p.omega.iter().map(|v| v.to_array()).collect();
+        let diameter: Vec<f64> = p.radius.iter().map(|r| 2.0 * r).collect();
+        vtkxml::write_points(
+            &path,
+            &pts,
+            &[
+                Array::new("id", Data::U64(&p.id)),
+                Array::new("diameter", Data::F64(&diameter)),
+                Array::new("velocity", Data::Vec3F64(&vel)),
+                Array::new("angular_velocity", Data::Vec3F64(&omega)),
+            ],
+        )
+        .map_err(at(&path))?;
+        let pvd_path = pvd.path().to_path_buf();
+        pvd.push(sys.time(), name).map_err(at(&pvd_path))?;
+        *index += 1;
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> Result<(), OutputError> {
+        self.series.flush()?;
+        if let Some((csv, _)) = &mut self.tracks {
+            csv.flush()?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `value` as pretty JSON to `path`, atomically.
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputError> {
+    let tmp = path.with_extension("json.tmp");
+    let text = serde_json::to_string_pretty(value).expect("JSON values always serialise");
+    std::fs::write(&tmp, text + "\n").map_err(at(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(at(path))
+}

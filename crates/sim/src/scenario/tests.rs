@@ -1,0 +1,344 @@
+//! Unit tests of `--set`, line lookup, defaults and robustness. The good/bad file corpus lives in
+//! `crates/sim/tests/scenario_corpus.rs`.
+
+use super::error::line_of_key;
+use super::*;
+
+const MINIMAL: &str = r#"[run]
+end_time = 0.1
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+
+[particles]
+diameter = 0.006
+density = 1000.0
+
+[[particles.insert]]
+position = [0.05, 0.05, 0.05]
+
+[[particles.fill]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.05]
+count = 10
+
+[contact.particle]
+stiffness = 1.6e4
+restitution = 0.9
+friction = 0.3
+
+[contact.wall]
+stiffness = 1.6e4
+restitution = 0.9
+friction = 0.3
+"#;
+
+fn parse(sets: &[&str]) -> Result<Scenario, ScenarioError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    parse_str("dir/box.toml", MINIMAL, &sets)
+}
+
+fn parse_err(sets: &[&str]) -> ScenarioError {
+    parse(sets).expect_err("should fail")
+}
+
+#[test]
+fn defaults_are_filled_in() {
+    let s = parse(&[]).unwrap();
+    assert_eq!(s.name, "box");
+    assert_eq!(s.run.dt, None);
+    assert_eq!(s.run.seed, 1);
+    assert_eq!(s.run.max_overlap, 0.25);
+    assert_eq!(s.domain.walls, Face::ALL);
+    assert_eq!(s.domain.gravity, [0.0, 0.0, -9.81]);
+    assert!(!s.particles.frozen);
+    assert_eq!(s.particles.insert[0].velocity, [0.0; 3]);
+    assert_eq!(s.particles.insert[0].diameter, None);
+    assert!((s.contact.wall.stiffness_ratio - 0.8235294117647058).abs() < 1e-15);
+    assert_eq!(s.output.series_interval, 1e-3);
+    assert_eq!(s.output.track_interval, 1e-3);
+    assert_eq!(s.output.snapshot_interval, 0.0);
+    assert_eq!(s.particle_count(), 11);
+}
+
+#[test]
+fn track_interval_defaults_to_series_interval() {
+    let text = format!("{MINIMAL}\n[output]\nseries_interval = 0.01\n");
+    let s = parse_str("a.toml", &text, &[]).unwrap();
+    assert_eq!(s.output.track_interval, 0.01);
+}
+
+#[test]
+fn summary_json_has_the_defaults() {
+    let json = serde_json::to_value(parse(&[]).unwrap()).unwrap();
+    assert_eq!(json["name"], "box");
+    assert_eq!(json["run"]["seed"], 1);
+    assert_eq!(json["domain"]["walls"][1], "x+");
+    assert_eq!(json["output"]["track_interval"], 1e-3);
+}
+
+#[test]
+fn face_names_match_serde() {
+    for face in Face::ALL {
+        let json = serde_json::to_string(&face).unwrap();
+        assert_eq!(json, format!("\"{}\"", face.name()));
+        assert_eq!(face.is_max(), face.name().ends_with('+'));
+        assert_eq!(["x", "y", "z"][face.axis()], &face.name()[..1]);
+    }
+}
+
+#[test]
+fn set_overrides_a_scalar() {
+    let s = parse(&["run.end_time=0.5", "run.seed=7"]).unwrap();
+    assert_eq!(s.run.end_time, 0.5);
+    assert_eq!(s.run.seed, 7);
+}
+
+#[test]
+fn set_adds_an_absent_known_key() {
+    let s = parse(&["run.dt = 1e-6"]).unwrap();
+    assert_eq!(s.run.dt, Some(1e-6));
+}
+
+#[test]
+fn set_indexes_arrays_of_tables_and_arrays() {
+    let s = parse(&["particles.fill.0.count=5", "domain.max.2=0.2"]).unwrap();
+    assert_eq!(s.particles.fill[0].count, 5);
+    assert_eq!(s.domain.max, [0.1, 0.1, 0.2]);
+    let s = parse(&["particles.insert.0.velocity=[1, 2, 3]"]).unwrap();
+    assert_eq!(s.particles.insert[0].velocity, [1.0, 2.0, 3.0]);
+}
+
+#[test]
+fn set_takes_arrays_and_bare_strings() {
+    let s = parse(&[r#"domain.walls=["x-","z-"]"#]).unwrap();
+    assert_eq!(s.domain.walls, [Face::XMin, Face::ZMin]);
+    let s = parse(&[r#"domain.walls=["x-","z-"]"#, "domain.walls.1=z+"]).unwrap();
+    assert_eq!(s.domain.walls, [Face::XMin, Face::ZMax]);
+    let s = parse(&["particles.frozen=true"]).unwrap();
+    assert!(s.particles.frozen);
+}
+
+#[test]
+fn set_value_goes_through_the_checks() {
+    let e = parse_err(&["contact.particle.restitution=1.5"]);
+    assert_eq!(e.key.as_deref(), Some("contact.particle.restitution"));
+    assert_eq!(e.line, None, "the bad value is not on any line of the file");
+    assert_eq!(
+        e.to_string(),
+        "dir/box.toml: contact.particle.restitution: must be in (0, 1], got 1.5 \
+         (from --set contact.particle.restitution=1.5)"
+    );
+    let e = parse_err(&["run.end_time=soon"]);
+    assert!(e.message.contains("invalid type: string \"soon\""), "{e}");
+}
+
+#[test]
+fn set_of_an_unknown_key_is_rejected_by_strict_parsing() {
+    let e = parse_err(&["run.typo=1"]);
+    assert_eq!(e.key.as_deref(), Some("run.typo"));
+    assert!(e.message.starts_with("unknown field `typo`"), "{e}");
+    assert!(e.message.ends_with("(from --set run.typo=1)"), "{e}");
+    let e = parse_err(&["x=foo"]);
+    assert_eq!(e.key.as_deref(), Some("x"));
+}
+
+#[test]
+fn set_through_a_missing_table_is_an_error() {
+    let e = parse_err(&["gas.inlet.0.blast_volume=2.6"]);
+    assert_eq!(e.file, "--set");
+    assert_eq!(e.key.as_deref(), Some("gas.inlet.0.blast_volume"));
+    assert_eq!(
+        e.to_string(),
+        "--set: gas.inlet.0.blast_volume: there is no `gas` in dir/box.toml"
+    );
+    let e = parse_err(&["output.track=[0]"]);
+    assert!(e.message.contains("there is no `output`"), "{e}");
+}
+
+#[test]
+fn set_with_a_bad_index_is_an_error() {
+    let e = parse_err(&["particles.fill.3.count=5"]);
+    assert_eq!(e.file, "--set");
+    assert!(
+        e.message
+            .contains("no `particles.fill.3`: the array has 1 entries"),
+        "{e}"
+    );
+    let e = parse_err(&["particles.fill.first.count=5"]);
+    assert!(e.message.contains("`first` is not an array index"), "{e}");
+    let e = parse_err(&["domain.max.3=1"]);
+    assert!(
+        e.message
+            .contains("no `domain.max.3`: the array has 3 entries"),
+        "{e}"
+    );
+    let e = parse_err(&["run.end_time.x=1"]);
+    assert!(e.message.contains("`run.end_time` is not a table"), "{e}");
+    let e = parse_err(&["particles.fill.0=1"]);
+    assert!(e.message.contains("is a table"), "{e}");
+}
+
+#[test]
+fn set_without_equals_or_with_an_empty_key_is_an_error() {
+    let e = parse_err(&["run.end_time"]);
+    assert_eq!(
+        e.to_string(),
+        "--set: expected KEY=VALUE, got `run.end_time`"
+    );
+    let e = parse_err(&["=1"]);
+    assert_eq!(e.file, "--set");
+    let e = parse_err(&["run..end_time=1"]);
+    assert!(e.message.contains("not a dotted key"), "{e}");
+}
+
+#[test]
+fn set_on_a_file_with_a_syntax_error_reports_the_syntax_error() {
+    let e = parse_str("a.toml", "[run\nend_time = 1", &["run.end_time=2".into()]).unwrap_err();
+    assert_eq!(e.file, "a.toml");
+    assert_eq!(e.line, Some(1));
+    assert!(e.message.contains("invalid table header"), "{e}");
+}
+
+#[test]
+fn line_of_key_walks_tables_arrays_and_inline_tables() {
+    let text = r#"# comment
+[run]
+end_time = 1.0
+
+[contact]
+particle.stiffness = 1.0
+wall = { stiffness = 2.0, friction = 0.3 }
+
+
+[[particles.fill]]
+count = 1
+
+[[particles.fill]]
+min = [0.0,
+       0.5,
+       1.0]
+"#;
+    let line = |k| line_of_key(text, k);
+    assert_eq!(line("run"), Some(2));
+    assert_eq!(line("run.end_time"), Some(3));
+    assert_eq!(line("contact.particle.stiffness"), Some(6));
+    assert_eq!(line("contact.wall.friction"), Some(7));
+    assert_eq!(line("particles.fill.0.count"), Some(11));
+    assert_eq!(line("particles.fill.1"), Some(13));
+    assert_eq!(line("particles.fill.1.min.2"), Some(16));
+    // `particles` is only implicit; its first mention is in the first header.
+    assert_eq!(line("particles"), Some(10));
+    assert_eq!(line("run.dt"), None);
+    assert_eq!(line("particles.fill.2"), None);
+    assert_eq!(line("run.end_time.0"), None);
+    assert_eq!(line_of_key("[run", "run"), None);
+}
+
+#[test]
+fn scenario_error_locates_keys_for_later_checks() {
+    let s = parse(&[]).unwrap();
+    let e = s.error("contact.wall.stiffness", "too soft for run.dt");
+    assert_eq!(
+        e.to_string(),
+        "dir/box.toml: line 26: contact.wall.stiffness: too soft for run.dt"
+    );
+    let e = s.error("run.dt", "above t_c/10 = 1e-5");
+    assert_eq!(e.line, None);
+    let s = parse(&["run.dt=1e-3"]).unwrap();
+    let e = s.error("run.dt", "above t_c/10 = 1e-5");
+    assert!(e.to_string().ends_with("(from --set run.dt=1e-3)"), "{e}");
+}
+
+#[test]
+fn unknown_key_named_like_its_table() {
+    let text = MINIMAL.replace("end_time = 0.1", "end_time = 0.1\nrun = 1");
+    let e = parse_str("a.toml", &text, &[]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("run.run"));
+    assert_eq!(e.line, Some(3));
+}
+
+#[test]
+fn errors_inside_output_name_the_key() {
+    let text = format!("{MINIMAL}\n[output]\ntrack = [0, -1]\n");
+    let e = parse_str("a.toml", &text, &[]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("output.track.1"));
+    assert_eq!(e.line, Some(31));
+    let text = format!("{MINIMAL}\n[output]\ntrak = [0]\n");
+    let e = parse_str("a.toml", &text, &[]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("output.trak"));
+}
+
+#[test]
+fn a_key_missing_from_a_set_table_names_the_override() {
+    let e = parse_err(&["contact.wall={ stiffness = 1.0 }"]);
+    assert_eq!(e.key.as_deref(), Some("contact.wall.restitution"));
+    assert_eq!(e.line, None);
+    assert!(
+        e.message
+            .ends_with("(from --set contact.wall={ stiffness = 1.0 })"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_missing_table_is_named() {
+    let text = MINIMAL.replace("[run]\nend_time = 0.1\n", "");
+    let e = parse_str("a.toml", &text, &[]).unwrap_err();
+    assert_eq!(e.to_string(), "a.toml: run: missing field `run`");
+}
+
+#[test]
+fn many_inserts_parse() {
+    // The size the benchmark script writes: 20,000 inserts with position and velocity.
+    let s = parse_str("bench.toml", &many_inserts(20_000), &["run.seed=2".into()]).unwrap();
+    assert_eq!(s.particle_count(), 20_000);
+    assert_eq!(s.particles.insert[19_999].velocity, [0.0, 0.0, -0.5]);
+}
+
+/// A scenario with `n` explicit particles on a lattice.
+pub(super) fn many_inserts(n: usize) -> String {
+    let mut text = String::from(
+        "[run]\nend_time = 0.1\n[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n\
+         [particles]\ndiameter = 0.01\ndensity = 1000.0\n",
+    );
+    for i in 0..n {
+        let (x, y, z) = (i % 50, (i / 50) % 50, i / 2500);
+        text.push_str(&format!(
+            "[[particles.insert]]\nposition = [{}, {}, {}]\nvelocity = [0.0, 0.0, -0.5]\n",
+            0.01 + 0.02 * x as f64,
+            0.01 + 0.02 * y as f64,
+            0.01 + 0.02 * z as f64
+        ));
+    }
+    text.push_str(
+        "[contact.particle]\nstiffness = 1e4\nrestitution = 0.9\nfriction = 0.3\n\
+         [contact.wall]\nstiffness = 1e4\nrestitution = 0.9\nfriction = 0.3\n",
+    );
+    text
+}
+
+#[test]
+fn no_panic_on_truncated_or_garbled_input() {
+    let cut: Vec<usize> = (0..=MINIMAL.len())
+        .filter(|&i| MINIMAL.is_char_boundary(i))
+        .collect();
+    for &i in &cut {
+        let text = &MINIMAL[..i];
+        let _ = parse_str("a.toml", text, &[]);
+        let _ = parse_str("a.toml", text, &["run.end_time=1".into()]);
+        let garbled = format!("{}\u{0}é]]=[{}", &MINIMAL[..i], &MINIMAL[i..]);
+        let _ = parse_str("a.toml", &garbled, &[]);
+    }
+    for set in [
+        "",
+        "=",
+        ".=",
+        "a.0.1=",
+        "particles.insert.0.position.9=1",
+        "run={x=1}",
+    ] {
+        let _ = parse(&[set]);
+    }
+}
