@@ -11,7 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "raceway", version, about = "CFD-DEM simulation of raceways in front of tuyeres")]
+#[command(
+    name = "raceway",
+    version,
+    about = "CFD-DEM simulation of raceways in front of tuyeres"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -74,8 +78,15 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
     println!("scenario        {}", sc.name);
     println!("particles       {}", d.particles);
     println!("total mass      {:.6e} kg", d.total_mass);
-    println!("contact time    {:.6e} s (shortest, particle-particle or wall)", d.contact_time);
-    println!("time step       {:.6e} s (t_c/{:.1})", d.dt, 1.0 / d.dt_over_contact_time);
+    println!(
+        "contact time    {:.6e} s (shortest, particle-particle or wall)",
+        d.contact_time
+    );
+    println!(
+        "time step       {:.6e} s (t_c/{:.1})",
+        d.dt,
+        1.0 / d.dt_over_contact_time
+    );
     println!("steps           {}", d.steps);
     println!("verlet skin     {:.6e} m", d.skin);
     ExitCode::SUCCESS
@@ -93,7 +104,10 @@ fn run_command(
             eprintln!("error: --threads must be at least 1");
             return ExitCode::from(2);
         }
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
             eprintln!("error: cannot start {n} threads: {e}");
             return ExitCode::from(1);
         }
@@ -143,7 +157,10 @@ fn run_command(
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {e}; the output written so far is kept in {}", out.display());
+            eprintln!(
+                "error: {e}; the output written so far is kept in {}",
+                out.display()
+            );
             ExitCode::from(1)
         }
     }

@@ -64,7 +64,10 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
     let system = System::new(config, particles).map_err(|d| {
         sc.error(
             "particles",
-            format!("the initial state is not valid: particle {} {}", d.particle, d.what),
+            format!(
+                "the initial state is not valid: particle {} {}",
+                d.particle, d.what
+            ),
         )
     })?;
     let tc = system.min_contact_time();
@@ -83,7 +86,8 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
         }
         Some(dt) => dt,
     };
-    let steps = (sc.run.end_time / dt - 1e-9).ceil().max(0.0) as u64;
+    // The last step ends within half a step of end_time, where the last scheduled row falls.
+    let steps = (sc.run.end_time / dt).round().max(1.0) as u64;
     Ok(Prepared {
         system,
         derived: Derived {
@@ -123,7 +127,11 @@ fn initial_particles(sc: &Scenario) -> Result<Vec<NewParticle>, ScenarioError> {
     for (k, fill) in p.fill.iter().enumerate() {
         let d = fill.diameter.unwrap_or(p.diameter);
         let existing: Vec<(DVec3, f64)> = out.iter().map(|q| (q.pos, 0.5 * q.diameter)).collect();
-        let seed = sc.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(k as u64);
+        let seed = sc
+            .run
+            .seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(k as u64);
         let sites = fill_region(fill.min.into(), fill.max.into(), d, fill.count, &existing, seed)
             .map_err(|e| {
                 sc.error(

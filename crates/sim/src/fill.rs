@@ -55,7 +55,14 @@ pub fn fill_region(
 }
 
 /// Random subset of `sites`, each jittered inside a ball of radius `spare`/2 and kept in [a, b].
-fn pick(mut sites: Vec<DVec3>, count: usize, spare: f64, a: DVec3, b: DVec3, seed: u64) -> Vec<DVec3> {
+fn pick(
+    mut sites: Vec<DVec3>,
+    count: usize,
+    spare: f64,
+    a: DVec3,
+    b: DVec3,
+    seed: u64,
+) -> Vec<DVec3> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (chosen, _) = sites.partial_shuffle(&mut rng, count);
     let radius = 0.5 * spare * 0.999;
@@ -76,7 +83,11 @@ fn pick(mut sites: Vec<DVec3>, count: usize, spare: f64, a: DVec3, b: DVec3, see
         })
         .collect();
     // Fill bottom-up in id order: ids then read like a pour.
-    out.sort_by(|p, q| p.z.total_cmp(&q.z).then(p.y.total_cmp(&q.y)).then(p.x.total_cmp(&q.x)));
+    out.sort_by(|p, q| {
+        p.z.total_cmp(&q.z)
+            .then(p.y.total_cmp(&q.y))
+            .then(p.x.total_cmp(&q.x))
+    });
     out
 }
 
@@ -115,7 +126,11 @@ fn fcc_sites(a: DVec3, b: DVec3, s: f64, keep: impl Fn(DVec3) -> bool) -> Vec<DV
             }
         }
     }
-    out.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(p.z.total_cmp(&q.z)));
+    out.sort_by(|p, q| {
+        p.x.total_cmp(&q.x)
+            .then(p.y.total_cmp(&q.y))
+            .then(p.z.total_cmp(&q.z))
+    });
     out.dedup();
     out
 }
@@ -136,7 +151,12 @@ impl<'a> Blockers<'a> {
         for (k, (c, _)) in spheres.iter().enumerate() {
             map.entry(Self::key(*c, cell)).or_default().push(k);
         }
-        Self { spheres, cell, map, rmax }
+        Self {
+            spheres,
+            cell,
+            map,
+            rmax,
+        }
     }
 
     fn key(p: DVec3, cell: f64) -> (i64, i64, i64) {
@@ -192,7 +212,9 @@ mod tests {
         assert_eq!(ps.len(), count);
         assert!(min_gap(&ps, d) > 0.0);
         let r = 0.5 * d;
-        assert!(ps.iter().all(|p| p.cmpge(lo + r).all() && p.cmple(hi - r).all()));
+        assert!(ps
+            .iter()
+            .all(|p| p.cmpge(lo + r).all() && p.cmple(hi - r).all()));
     }
 
     #[test]
@@ -215,7 +237,15 @@ mod tests {
 
     #[test]
     fn a_hundred_thousand_particles_fill_fast_enough() {
-        let ps = fill_region(DVec3::ZERO, DVec3::new(0.5, 0.1, 0.6), 0.006, 100_000, &[], 1).unwrap();
+        let ps = fill_region(
+            DVec3::ZERO,
+            DVec3::new(0.5, 0.1, 0.6),
+            0.006,
+            100_000,
+            &[],
+            1,
+        )
+        .unwrap();
         assert_eq!(ps.len(), 100_000);
     }
 }

@@ -62,7 +62,10 @@ impl Csv {
         Ok(csv)
     }
 
-    fn row(&mut self, f: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), OutputError> {
+    fn row(
+        &mut self,
+        f: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+    ) -> Result<(), OutputError> {
         let r = f(&mut self.w).and_then(|_| writeln!(self.w));
         r.map_err(at(&self.path))
     }
@@ -87,8 +90,13 @@ impl Writers {
         let tracks = if track.is_empty() {
             None
         } else {
-            let header = ["time", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"];
-            Some((Csv::create(dir.join("tracks.csv"), &header)?, track.to_vec()))
+            let header = [
+                "time", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz",
+            ];
+            Some((
+                Csv::create(dir.join("tracks.csv"), &header)?,
+                track.to_vec(),
+            ))
         };
         let snapshots = if snapshots {
             let sdir = dir.join("snapshots");

@@ -58,7 +58,10 @@ struct Schedule {
 
 impl Schedule {
     fn new(interval: f64) -> Option<Self> {
-        (interval > 0.0).then_some(Self { interval, next: 0.0 })
+        (interval > 0.0).then_some(Self {
+            interval,
+            next: 0.0,
+        })
     }
 
     /// True once per interval, at the first step within half a step of the due time.
