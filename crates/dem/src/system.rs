@@ -73,8 +73,6 @@ struct PairOut {
     arm: DVec3,
     /// Energy dissipated this step (paper eq. 19), shared half and half.
     dissipated: f64,
-    /// Overlap over the smaller diameter, for the divergence check.
-    overlap_fraction: f64,
 }
 
 /// A DEM model over a box, generic over the contact law so the pair loop is monomorphised.
@@ -165,7 +163,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
         };
         sys.rebuild(true);
         // Initial forces from v₀: no prediction and no slip increment.
-        sys.evaluate_forces(0.0, 0.0, 0.0)?;
+        sys.evaluate_forces(0.0, 0.0, 0.0, 0.0)?;
         Ok(sys)
     }
 }
@@ -229,15 +227,14 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     /// walls and gravity; second half kick.
     pub fn step(&mut self, dt: f64) -> Result<(), Divergence> {
         if !self.config.frozen {
-            let max_disp2 = self.kick_drift(dt);
-            let escaped = self.check_faces()?;
-            if escaped {
+            let (max_disp2, outside, max_speed2) = self.kick_drift(dt);
+            if outside && self.check_faces()? {
                 self.remove_escaped();
             }
             if self.needs_build || max_disp2 > self.neighbours.trigger2() {
                 self.rebuild(false);
             }
-            self.evaluate_forces(dt, 0.5 * dt, 0.5 * dt)?;
+            self.evaluate_forces(dt, 0.5 * dt, 0.5 * dt, max_speed2.sqrt())?;
         }
         self.time += dt;
         self.steps += 1;
@@ -245,9 +242,13 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     }
 
     /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the largest squared displacement since the
-    /// last neighbour build.
-    fn kick_drift(&mut self, dt: f64) -> f64 {
+    /// last neighbour build, and whether any centre is outside the box (or not finite).
+    ///
+    /// Also returns the largest speed predicted to the end of the step (with last step's force),
+    /// which bounds how close two particles must be for their dashpot to act this step.
+    fn kick_drift(&mut self, dt: f64) -> (f64, bool, f64) {
         let h = 0.5 * dt;
+        let (lo, hi) = (self.config.domain_min, self.config.domain_max);
         let p = &mut self.particles;
         let built = self.neighbours.pos_at_build();
         (
@@ -263,9 +264,14 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                 *v += h * *im * *f;
                 *w += h * *ii * *t;
                 *x += dt * *v;
-                x.distance_squared(*x0)
+                let inside = x.cmpge(lo).all() && x.cmple(hi).all();
+                let speed2 = (*v + h * *im * *f).length_squared();
+                (x.distance_squared(*x0), !inside, speed2)
             })
-            .reduce(|| 0.0, f64::max)
+            .reduce(
+                || (0.0, false, 0.0),
+                |a, b| (a.0.max(b.0), a.1 || b.1, a.2.max(b.2)),
+            )
     }
 
     /// Finds particles outside the box: through a wall is a divergence, through an open face
@@ -405,12 +411,21 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     /// `slip_dt` scales the tangential displacement increment (Δt in a step, 0 initially);
     /// `predict` is the time by which the dashpots look ahead from the half-step velocity
     /// (½Δt in a step), so that damping uses a second-order estimate of v(t+Δt).
-    fn evaluate_forces(&mut self, slip_dt: f64, predict: f64, kick: f64) -> Result<(), Divergence> {
-        self.pair_forces(slip_dt, predict)?;
+    ///
+    /// `max_speed` bounds every particle's predicted speed, so pairs farther apart than
+    /// Δt·max_speed beyond touching are skipped without reading their velocities.
+    fn evaluate_forces(
+        &mut self,
+        slip_dt: f64,
+        predict: f64,
+        kick: f64,
+        max_speed: f64,
+    ) -> Result<(), Divergence> {
+        self.pair_forces(slip_dt, predict, max_speed)?;
         self.gather(slip_dt, predict, kick)
     }
 
-    fn pair_forces(&mut self, slip_dt: f64, predict: f64) -> Result<(), Divergence> {
+    fn pair_forces(&mut self, slip_dt: f64, predict: f64, max_speed: f64) -> Result<(), Divergence> {
         let p = &self.particles;
         let nl = &mut self.neighbours;
         let (normal, tangential) = self.pair_law;
@@ -428,11 +443,9 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     (i as usize, j as usize),
                     hist,
                     (normal, tangential),
-                    (slip_dt, predict),
+                    (slip_dt, predict, slip_dt * max_speed),
+                    (max_overlap, &too_deep, q),
                 );
-                if out.overlap_fraction > max_overlap {
-                    too_deep.flag(q);
-                }
             });
         if let Some(q) = too_deep.get() {
             let i = self.neighbours.first[q] as usize;
@@ -506,19 +519,22 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                         let mut n = DVec3::ZERO;
                         n[a] = if is_max { 1.0 } else { -1.0 };
                         let closing = vp.dot(n);
-                        if overlap <= 0.0 && *hist != DVec3::ZERO {
-                            dw += wall_t.elastic_energy(*hist);
-                            *hist = DVec3::ZERO;
-                        }
-                        let weight = dashpot_weight(overlap, closing, slip_dt);
                         if overlap <= 0.0 {
-                            if weight > 0.0 {
-                                let nr = wall_n.respond(overlap, closing, m, weight);
-                                force -= nr.force * n;
-                                dw += nr.power * slip_dt;
+                            if *hist != DVec3::ZERO {
+                                dw += wall_t.elastic_energy(*hist);
+                                *hist = DVec3::ZERO;
                             }
+                            // Farther than half a step of approach: nothing at all.
+                            if overlap + 0.5 * slip_dt * closing <= 0.0 {
+                                continue;
+                            }
+                            let weight = dashpot_weight(overlap, closing, slip_dt);
+                            let nr = wall_n.respond(overlap, closing, m, weight);
+                            force -= nr.force * n;
+                            dw += nr.power * slip_dt;
                             continue;
                         }
+                        let weight = dashpot_weight(overlap, closing, slip_dt);
                         if overlap > max_overlap_wall(cfg, r) {
                             too_deep.flag(i);
                         }
@@ -567,12 +583,23 @@ fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
     (i, j): (usize, usize),
     hist: &mut DVec3,
     (normal, tangential): (N, T),
-    (slip_dt, predict): (f64, f64),
+    (slip_dt, predict, approach): (f64, f64, f64),
+    (max_overlap, too_deep, q): (f64, &FirstBad, usize),
 ) -> PairOut {
     let (ri, rj) = (p.radius[i], p.radius[j]);
     let d = p.pos[j] - p.pos[i];
     let dist2 = d.length_squared();
     let reach = ri + rj;
+    // Farther than any approach within half a step: no force, and only a spring to release.
+    let far = reach + approach;
+    if dist2 >= far * far {
+        let mut out = PairOut::default();
+        if *hist != DVec3::ZERO {
+            out.dissipated = tangential.elastic_energy(*hist);
+            *hist = DVec3::ZERO;
+        }
+        return out;
+    }
     let vi = p.vel[i] + predict * p.inv_mass[i] * p.force[i];
     let vj = p.vel[j] + predict * p.inv_mass[j] * p.force[j];
     let mut out = PairOut::default();
@@ -582,9 +609,11 @@ fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
             out.dissipated = tangential.elastic_energy(*hist);
             *hist = DVec3::ZERO;
         }
-        // Within half a step of touching, the dashpot acts for part of the step.
-        let reach_dashpot = reach + 0.5 * slip_dt * (vi - vj).length();
-        if dist2 >= reach_dashpot * reach_dashpot {
+        // Within half a step of touching, the dashpot acts for part of the step:
+        // dist < reach + h with h = ½Δt|v_i − v_j|, tested without a square root.
+        let h2 = 0.25 * slip_dt * slip_dt * (vi - vj).length_squared();
+        let lhs = dist2 - reach * reach - h2;
+        if lhs >= 0.0 && lhs * lhs >= 4.0 * reach * reach * h2 {
             return out;
         }
     }
@@ -600,7 +629,9 @@ fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
     if overlap <= 0.0 {
         return out;
     }
-    out.overlap_fraction = overlap / (2.0 * ri.min(rj));
+    if overlap > max_overlap * 2.0 * ri.min(rj) {
+        too_deep.flag(q);
+    }
     let rel = |vi: DVec3, vj: DVec3, wi: DVec3, wj: DVec3| vi - vj + (ri * wi + rj * wj).cross(n);
     let rel_h = rel(p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
     let rel_p = rel(
