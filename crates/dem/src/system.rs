@@ -525,7 +525,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                                 *hist = DVec3::ZERO;
                             }
                             // Farther than half a step of approach: nothing at all.
-                            if overlap + 0.5 * slip_dt * closing <= 0.0 {
+                            if overlap + 0.5 * slip_dt * closing.abs() <= 0.0 {
                                 continue;
                             }
                             let weight = dashpot_weight(overlap, closing, slip_dt);
