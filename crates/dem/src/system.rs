@@ -11,6 +11,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
+/// Particles per parallel task in per-particle loops.
+const CHUNK: usize = 512;
+
 /// Rebuilds between two spatial sorts of the particle arrays.
 const SORT_EVERY_BUILDS: u64 = 20;
 
@@ -85,6 +88,8 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     pairs: Vec<PairOut>,
     /// Tangential spring of each particle against each face.
     wall_history: Vec<[DVec3; FACES]>,
+    /// Bit f set when the spring against face f is loaded, so that idle springs are never read.
+    wall_touch: Vec<u8>,
     time: f64,
     steps: u64,
     /// Energy carried out of the system by removed particles (kinetic, potential, their springs).
@@ -154,6 +159,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             particles,
             pairs: Vec::new(),
             wall_history: vec![[DVec3::ZERO; FACES]; n],
+            wall_touch: vec![0; n],
             time: 0.0,
             steps: 0,
             removed_energy: 0.0,
@@ -251,22 +257,33 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let (lo, hi) = (self.config.domain_min, self.config.domain_max);
         let p = &mut self.particles;
         let built = self.neighbours.pos_at_build();
+        let (force, torque, inv_mass, inv_inertia) =
+            (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
         (
-            &mut p.pos,
-            &mut p.vel,
-            &mut p.omega,
-            (&p.force, &p.torque),
-            (&p.inv_mass, &p.inv_inertia),
+            p.pos.par_chunks_mut(CHUNK),
+            p.vel.par_chunks_mut(CHUNK),
+            p.omega.par_chunks_mut(CHUNK),
         )
             .into_par_iter()
-            .zip(built.par_iter())
-            .map(|((x, v, w, (f, t), (im, ii)), x0)| {
-                *v += h * *im * *f;
-                *w += h * *ii * *t;
-                *x += dt * *v;
-                let inside = x.cmpge(lo).all() && x.cmple(hi).all();
-                let speed2 = (*v + h * *im * *f).length_squared();
-                (x.distance_squared(*x0), !inside, speed2)
+            .enumerate()
+            .map(|(c, (xs, vs, ws))| {
+                let mut acc = (0.0f64, false, 0.0f64);
+                for k in 0..xs.len() {
+                    let i = c * CHUNK + k;
+                    let (x, v, w) = (&mut xs[k], &mut vs[k], &mut ws[k]);
+                    let im = inv_mass[i];
+                    *v += h * im * force[i];
+                    *w += h * inv_inertia[i] * torque[i];
+                    *x += dt * *v;
+                    let inside = x.cmpge(lo).all() && x.cmple(hi).all();
+                    let speed2 = (*v + h * im * force[i]).length_squared();
+                    acc = (
+                        acc.0.max(x.distance_squared(built[i])),
+                        acc.1 || !inside,
+                        acc.2.max(speed2),
+                    );
+                }
+                acc
             })
             .reduce(
                 || (0.0, false, 0.0),
@@ -371,6 +388,10 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             .iter()
             .map(|&o| self.wall_history[o as usize])
             .collect();
+        self.wall_touch = old_of_new
+            .iter()
+            .map(|&o| self.wall_touch[o as usize])
+            .collect();
         self.bin();
         self.neighbours.build(
             &self.particles.pos,
@@ -425,7 +446,12 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         self.gather(slip_dt, predict, kick)
     }
 
-    fn pair_forces(&mut self, slip_dt: f64, predict: f64, max_speed: f64) -> Result<(), Divergence> {
+    fn pair_forces(
+        &mut self,
+        slip_dt: f64,
+        predict: f64,
+        max_speed: f64,
+    ) -> Result<(), Divergence> {
         let p = &self.particles;
         let nl = &mut self.neighbours;
         let (normal, tangential) = self.pair_law;
@@ -474,16 +500,27 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let bad = FirstBad::new();
         let too_deep = FirstBad::new();
         let p = &mut self.particles;
+        let (pos, radius, mass, inv_mass, inv_inertia) =
+            (&p.pos, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia);
+        // Chunks keep the per-particle loop a plain indexed loop over slices.
         (
-            (&mut p.force, &mut p.torque, &mut p.vel, &mut p.omega),
-            (&mut p.dissipated, &mut self.wall_history),
-            (&p.pos, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia),
+            p.force.par_chunks_mut(CHUNK),
+            p.torque.par_chunks_mut(CHUNK),
+            p.vel.par_chunks_mut(CHUNK),
+            p.omega.par_chunks_mut(CHUNK),
+            p.dissipated.par_chunks_mut(CHUNK),
+            self.wall_history.par_chunks_mut(CHUNK),
+            self.wall_touch.par_chunks_mut(CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .with_min_len(256)
-            .for_each(
-                |(i, ((f, t, v, w), (diss, walls), (x, &r, &m, &im, &ii)))| {
+            .for_each(|(c, (fs, ts, vs, ws, dss, wallss, touchs))| {
+                for k in 0..fs.len() {
+                    let i = c * CHUNK + k;
+                    let (f, t, v, w) = (&mut fs[k], &mut ts[k], &mut vs[k], &mut ws[k]);
+                    let (diss, walls, touch) = (&mut dss[k], &mut wallss[k], &mut touchs[k]);
+                    let (x, r, m, im, ii) =
+                        (&pos[i], radius[i], mass[i], inv_mass[i], inv_inertia[i]);
                     let mut force = m * cfg.gravity;
                     let mut arm_sum = DVec3::ZERO;
                     let mut d = 0.0;
@@ -505,50 +542,58 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     let mut dw = 0.0;
                     let vp = *v + predict * im * *f;
                     let wp = *w + predict * ii * *t;
+                    let mut loaded = *touch;
                     for (face, hist) in walls.iter_mut().enumerate() {
                         if !cfg.walls[face] {
                             continue;
                         }
                         let (a, is_max) = (face / 2, face % 2 == 1);
+                        let sign = if is_max { 1.0 } else { -1.0 };
                         let gap = if is_max {
                             cfg.domain_max[a] - x[a]
                         } else {
                             x[a] - cfg.domain_min[a]
                         };
                         let overlap = r - gap;
-                        let mut n = DVec3::ZERO;
-                        n[a] = if is_max { 1.0 } else { -1.0 };
-                        let closing = vp.dot(n);
+                        let closing = sign * vp[a];
+                        let bit = 1u8 << face;
                         if overlap <= 0.0 {
-                            if *hist != DVec3::ZERO {
+                            if loaded & bit != 0 {
                                 dw += wall_t.elastic_energy(*hist);
                                 *hist = DVec3::ZERO;
+                                loaded &= !bit;
                             }
                             // Farther than half a step of approach: nothing at all.
                             if overlap + 0.5 * slip_dt * closing.abs() <= 0.0 {
                                 continue;
                             }
-                            let weight = dashpot_weight(overlap, closing, slip_dt);
-                            let nr = wall_n.respond(overlap, closing, m, weight);
+                        }
+                        let mut n = DVec3::ZERO;
+                        n[a] = sign;
+                        let weight = dashpot_weight(overlap, closing, slip_dt);
+                        let nr = wall_n.respond(overlap, closing, m, weight);
+                        dw += nr.power * slip_dt;
+                        if overlap <= 0.0 {
                             force -= nr.force * n;
-                            dw += nr.power * slip_dt;
                             continue;
                         }
-                        let weight = dashpot_weight(overlap, closing, slip_dt);
                         if overlap > max_overlap_wall(cfg, r) {
                             too_deep.flag(i);
                         }
                         let rel_h = *v + r * w.cross(n);
                         let rel_p = vp + r * wp.cross(n);
-                        let nr = wall_n.respond(overlap, closing, m, weight);
                         let slip_h = rel_h - n * rel_h.dot(n);
                         let slip_p = rel_p - n * closing;
                         let tr =
                             wall_t.respond(hist, slip_h * slip_dt, slip_p, nr.force, m, slip_dt);
+                        if *hist != DVec3::ZERO {
+                            loaded |= bit;
+                        }
                         force += -nr.force * n + tr.force;
                         torque += r * n.cross(tr.force);
-                        dw += nr.power * slip_dt + tr.dissipated;
+                        dw += tr.dissipated;
                     }
+                    *touch = loaded;
                     *diss += 0.5 * d + dw;
                     *f = force;
                     *t = torque;
@@ -557,8 +602,8 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     if !(v.is_finite() && w.is_finite()) {
                         bad.flag(i);
                     }
-                },
-            );
+                }
+            });
         if let Some(i) = bad.get() {
             return Err(self.divergence(i, "its velocity is not a finite number".into()));
         }
@@ -713,6 +758,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         for p in new {
             self.particles.push(p);
             self.wall_history.push([DVec3::ZERO; FACES]);
+            self.wall_touch.push(0);
         }
         self.needs_build = true;
     }
