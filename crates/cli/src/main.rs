@@ -3,9 +3,9 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::build::prepare;
+use sim::build::{prepare, Prepared};
 use sim::run::{run, Progress};
-use sim::scenario::{self, ScenarioError};
+use sim::scenario::{self, Scenario, ScenarioError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -65,14 +65,17 @@ fn bad_input(e: ScenarioError) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// Loads, validates and builds a scenario; bad input becomes exit status 2.
+fn load_and_prepare(path: &Path, sets: &[String]) -> Result<(Scenario, Prepared), ExitCode> {
+    let sc = scenario::load(path, sets).map_err(bad_input)?;
+    let prepared = prepare(&sc).map_err(bad_input)?;
+    Ok((sc, prepared))
+}
+
 fn check_command(path: &Path, sets: &[String]) -> ExitCode {
-    let sc = match scenario::load(path, sets) {
-        Ok(sc) => sc,
-        Err(e) => return bad_input(e),
-    };
-    let prepared = match prepare(&sc) {
-        Ok(p) => p,
-        Err(e) => return bad_input(e),
+    let (sc, prepared) = match load_and_prepare(path, sets) {
+        Ok(v) => v,
+        Err(code) => return code,
     };
     let d = &prepared.derived;
     println!("scenario        {}", sc.name);
@@ -112,13 +115,9 @@ fn run_command(
             return ExitCode::from(1);
         }
     }
-    let sc = match scenario::load(path, sets) {
-        Ok(sc) => sc,
-        Err(e) => return bad_input(e),
-    };
-    let prepared = match prepare(&sc) {
-        Ok(p) => p,
-        Err(e) => return bad_input(e),
+    let (sc, prepared) = match load_and_prepare(path, sets) {
+        Ok(v) => v,
+        Err(code) => return code,
     };
     let out = out.unwrap_or_else(|| Path::new("runs").join(&sc.name));
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {

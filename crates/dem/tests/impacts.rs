@@ -8,10 +8,31 @@ use common::*;
 use dem::contact::{reduced_mass, LinearSpringDashpot, NormalLaw};
 use glam::DVec3;
 
-/// Contact duration found from the overlap crossing zero, interpolated between steps.
-struct Crossing {
-    start: Option<f64>,
-    end: Option<f64>,
+/// Steps until the contact has opened again; returns its duration, from the times the gap
+/// crosses zero, interpolated between steps.
+fn contact_duration(
+    sys: &mut dem::System,
+    dt: f64,
+    tc: f64,
+    gap: impl Fn(&dem::System) -> f64,
+) -> f64 {
+    let (mut start, mut end) = (None, None);
+    let mut prev = gap(sys);
+    let mut t = 0.0;
+    while end.is_none() {
+        sys.step(dt).unwrap();
+        t += dt;
+        let g = gap(sys);
+        if prev > 0.0 && g <= 0.0 {
+            start = Some(t - dt * g / (g - prev));
+        }
+        if prev <= 0.0 && g > 0.0 {
+            end = Some(t - dt * g / (g - prev));
+        }
+        prev = g;
+        assert!(t < 100.0 * tc);
+    }
+    end.unwrap() - start.expect("the contact must have started")
 }
 
 fn wall_impact(e: f64, gap: f64) -> (f64, f64, f64) {
@@ -33,28 +54,9 @@ fn wall_impact(e: f64, gap: f64) -> (f64, f64, f64) {
     .unwrap();
     let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(mass());
     let dt = tc / 50.0;
-    let gap = |s: &dem::System| s.particles.pos[0].z - (-0.5) - r;
-    let mut c = Crossing {
-        start: None,
-        end: None,
-    };
-    let mut prev = gap(&sys);
-    let mut t = 0.0;
-    while c.end.is_none() {
-        sys.step(dt).unwrap();
-        t += dt;
-        let g = gap(&sys);
-        if prev > 0.0 && g <= 0.0 {
-            c.start = Some(t - dt * g / (g - prev));
-        }
-        if prev <= 0.0 && g > 0.0 {
-            c.end = Some(t - dt * g / (g - prev));
-        }
-        prev = g;
-        assert!(t < 100.0 * tc);
-    }
+    let duration = contact_duration(&mut sys, dt, tc, |s| s.particles.pos[0].z - (-0.5) - r);
     let v1 = sys.particles.vel[0].z;
-    (v1 / v0, c.end.unwrap() - c.start.unwrap(), tc)
+    (v1 / v0, duration, tc)
 }
 
 fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
@@ -83,25 +85,11 @@ fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
     let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(reduced_mass(m, m));
     assert!((sys.min_contact_time() - tc).abs() < 1e-15 || sys.min_contact_time() < tc);
     let dt = tc / 50.0;
-    let gap = |s: &dem::System| s.particles.pos[0].distance(s.particles.pos[1]) - D;
-    let (mut start, mut end) = (None, None);
-    let mut prev = gap(&sys);
-    let mut t = 0.0;
-    while end.is_none() {
-        sys.step(dt).unwrap();
-        t += dt;
-        let g = gap(&sys);
-        if prev > 0.0 && g <= 0.0 {
-            start = Some(t - dt * g / (g - prev));
-        }
-        if prev <= 0.0 && g > 0.0 {
-            end = Some(t - dt * g / (g - prev));
-        }
-        prev = g;
-        assert!(t < 100.0 * tc);
-    }
+    let duration = contact_duration(&mut sys, dt, tc, |s| {
+        s.particles.pos[0].distance(s.particles.pos[1]) - D
+    });
     let rel_after = sys.particles.vel[1].x - sys.particles.vel[0].x;
-    (rel_after / (2.0 * v0), end.unwrap() - start.unwrap(), tc)
+    (rel_after / (2.0 * v0), duration, tc)
 }
 
 /// Gaps before impact, chosen so that contact starts at different phases within a step.
