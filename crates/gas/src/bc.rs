@@ -1,0 +1,318 @@
+//! Boundary conditions on the six faces of the box, the tuyere, and the pure helpers that go
+//! with it (tuyere velocity from the blast volume, raceway factor).
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Temperature of the normal state of Nm³, K (0 °C).
+pub const NORMAL_TEMPERATURE: f64 = 273.15;
+/// Pressure of the normal state of Nm³, Pa. The blast is assumed to enter at this same (ambient)
+/// pressure, so only the temperature changes its volume.
+pub const NORMAL_PRESSURE: f64 = 101_325.0;
+
+/// One of the six faces of the box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BoxFace {
+    /// x = x_min ("x-").
+    XMin,
+    /// x = x_max ("x+").
+    XMax,
+    /// y = y_min ("y-").
+    YMin,
+    /// y = y_max ("y+").
+    YMax,
+    /// z = z_min ("z-").
+    ZMin,
+    /// z = z_max ("z+").
+    ZMax,
+}
+
+impl BoxFace {
+    /// The six faces in the order x-, x+, y-, y+, z-, z+ (the order of
+    /// [`BoundaryConditions::faces`]).
+    pub const ALL: [BoxFace; 6] = [
+        BoxFace::XMin,
+        BoxFace::XMax,
+        BoxFace::YMin,
+        BoxFace::YMax,
+        BoxFace::ZMin,
+        BoxFace::ZMax,
+    ];
+
+    /// Axis normal to the face: 0, 1 or 2.
+    pub fn axis(self) -> usize {
+        self.index() / 2
+    }
+
+    /// True for the x+, y+, z+ faces.
+    pub fn is_max(self) -> bool {
+        self.index() % 2 == 1
+    }
+
+    /// Position in [`BoxFace::ALL`].
+    pub fn index(self) -> usize {
+        match self {
+            BoxFace::XMin => 0,
+            BoxFace::XMax => 1,
+            BoxFace::YMin => 2,
+            BoxFace::YMax => 3,
+            BoxFace::ZMin => 4,
+            BoxFace::ZMax => 5,
+        }
+    }
+
+    /// +1 where flow into the domain runs along +axis (the min faces), −1 otherwise.
+    pub fn inward_sign(self) -> f64 {
+        if self.is_max() {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
+    /// The scenario spelling: "x-", "x+", …
+    pub fn name(self) -> &'static str {
+        ["x-", "x+", "y-", "y+", "z-", "z+"][self.index()]
+    }
+}
+
+impl fmt::Display for BoxFace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BoxFace {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        BoxFace::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| format!("unknown face \"{s}\" (expected one of x-, x+, y-, y+, z-, z+)"))
+    }
+}
+
+/// Start and linear ramp of an inlet: the inlet *velocity* is scaled by
+/// s(t) = clamp((t − start)/duration, 0, 1) (a step at `start` when `duration` is 0).
+///
+/// Volume (and mass) flux scale as s, momentum flux as s².
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp {
+    /// Time the flow starts, s.
+    pub start: f64,
+    /// Time to reach full flow, s.
+    pub duration: f64,
+}
+
+impl Default for Ramp {
+    /// Full flow from t = 0.
+    fn default() -> Self {
+        Ramp {
+            start: 0.0,
+            duration: 0.0,
+        }
+    }
+}
+
+impl Ramp {
+    /// The velocity factor s(t) ∈ [0, 1].
+    pub fn factor(&self, t: f64) -> f64 {
+        if t < self.start {
+            0.0
+        } else if t >= self.start + self.duration {
+            1.0
+        } else {
+            ((t - self.start) / self.duration).min(1.0)
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), String> {
+        if !(self.start.is_finite() && self.duration.is_finite() && self.duration >= 0.0) {
+            return Err(format!(
+                "start = {} and ramp = {} must be finite, ramp ≥ 0",
+                self.start, self.duration
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The condition on a whole face of the box.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum FaceBc {
+    /// Free-slip wall: zero normal velocity, zero tangential stress. Tuyeres may open in it.
+    #[default]
+    Wall,
+    /// Uniform inflow over the whole face: `velocity` is the superficial velocity ε·u (m/s) into
+    /// the domain.
+    Inlet {
+        /// Superficial velocity into the domain, m/s (≥ 0).
+        velocity: f64,
+        /// Start and ramp of the flow.
+        ramp: Ramp,
+    },
+    /// Constant gauge pressure at the face; the face velocity is computed (zero-gradient
+    /// extrapolation for advection, the pressure iteration keeps every cell mass-conserving).
+    Outlet {
+        /// Gauge pressure at the face, Pa.
+        pressure: f64,
+    },
+}
+
+/// A circular gas inlet of diameter `diameter` centred at `center` on a wall face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tuyere {
+    /// The wall face the tuyere opens in.
+    pub face: BoxFace,
+    /// Centre of the opening, m (on the face plane).
+    pub center: [f64; 3],
+    /// Diameter D_ty, m.
+    pub diameter: f64,
+    /// Blast volume V_b, Nm³/s (0 °C, 101.325 kPa).
+    pub blast_volume: f64,
+    /// Blast temperature T, K.
+    pub temperature: f64,
+    /// Start and ramp of the blast.
+    pub ramp: Ramp,
+}
+
+impl Tuyere {
+    /// Actual volume flow, area and velocity at full blast.
+    pub fn flow(&self) -> TuyereFlow {
+        tuyere_flow(self.blast_volume, self.temperature, self.diameter)
+    }
+}
+
+/// What a tuyere delivers at full blast.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TuyereFlow {
+    /// Actual volume flow V_act = V_b·T/273.15, m³/s.
+    pub actual_volume_flow: f64,
+    /// Opening area A_ty = πD²/4, m².
+    pub area: f64,
+    /// Gas velocity u_g = V_act/A_ty, m/s.
+    pub velocity: f64,
+}
+
+/// Tuyere velocity from the blast volume (DESIGN §2.3).
+///
+/// `blast_volume` is in Nm³/s (0 °C, 101.325 kPa). The blast is taken at ambient pressure
+/// (101.325 kPa) and temperature `temperature` (K), so the ideal gas law gives
+/// V_act = V_b·T/273.15; then u_g = V_act/(πD²/4).
+pub fn tuyere_flow(blast_volume: f64, temperature: f64, diameter: f64) -> TuyereFlow {
+    let actual_volume_flow = blast_volume * temperature / NORMAL_TEMPERATURE;
+    let area = std::f64::consts::PI * diameter * diameter / 4.0;
+    TuyereFlow {
+        actual_volume_flow,
+        area,
+        velocity: actual_volume_flow / area,
+    }
+}
+
+/// Raceway factor RF = ρ_g u_g²/(ρ_p g d_p) (dimensionless; DESIGN §2.6). `g` is the magnitude of
+/// gravity.
+pub fn raceway_factor(gas_density: f64, u_g: f64, particle_density: f64, g: f64, d_p: f64) -> f64 {
+    gas_density * u_g * u_g / (particle_density * g * d_p)
+}
+
+/// Conditions on the six faces, plus any tuyeres opening in wall faces.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct BoundaryConditions {
+    /// Indexed like [`BoxFace::ALL`] (use [`BoxFace::index`]). Default: all walls.
+    pub faces: [FaceBc; 6],
+    /// Tuyeres; each names its face, which must be a [`FaceBc::Wall`]. Their order is the index
+    /// used by [`GasSolver::tuyere_inlet_pressure`](crate::GasSolver::tuyere_inlet_pressure).
+    pub tuyeres: Vec<Tuyere>,
+}
+
+impl BoundaryConditions {
+    /// Free-slip walls on all six faces.
+    pub fn walls() -> Self {
+        Self::default()
+    }
+
+    /// Sets the condition on one face.
+    pub fn with_face(mut self, face: BoxFace, bc: FaceBc) -> Self {
+        self.faces[face.index()] = bc;
+        self
+    }
+
+    /// Adds a tuyere.
+    pub fn with_tuyere(mut self, tuyere: Tuyere) -> Self {
+        self.tuyeres.push(tuyere);
+        self
+    }
+
+    /// The condition on `face`.
+    pub fn face(&self, face: BoxFace) -> &FaceBc {
+        &self.faces[face.index()]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs()
+    }
+
+    #[test]
+    fn ramp_factor() {
+        let r = Ramp {
+            start: 0.4,
+            duration: 0.2,
+        };
+        assert_eq!(r.factor(0.0), 0.0);
+        assert_eq!(r.factor(0.39), 0.0);
+        assert!(close(r.factor(0.45), 0.25, 1e-12));
+        assert!(close(r.factor(0.5), 0.5, 1e-12));
+        assert!(close(r.factor(0.6), 1.0, 1e-15));
+        assert_eq!(r.factor(7.0), 1.0);
+        let step = Ramp {
+            start: 0.5,
+            duration: 0.0,
+        };
+        assert_eq!(step.factor(0.4999), 0.0);
+        assert_eq!(step.factor(0.5), 1.0);
+        assert_eq!(Ramp::default().factor(0.0), 1.0);
+    }
+
+    #[test]
+    fn lab_tuyere_velocity() {
+        // 1.33e-2 Nm³/s of air at 20 °C through 8 mm: V_act = 1.33e-2·293.15/273.15
+        // = 1.42738e-2 m³/s; A = π·0.008²/4 = 5.02655e-5 m²; u_g = 283.97 m/s.
+        let f = tuyere_flow(1.33e-2, 293.15, 0.008);
+        assert!(close(f.actual_volume_flow, 1.427_383e-2, 1e-5));
+        assert!(close(f.area, 5.026_548e-5, 1e-6));
+        assert!(close(f.velocity, 283.97, 1e-4));
+        // At 0 °C the actual volume equals the normal volume.
+        let cold = tuyere_flow(2.2, NORMAL_TEMPERATURE, 0.15);
+        assert_eq!(cold.actual_volume_flow, 2.2);
+        assert!(close(
+            cold.velocity,
+            2.2 / (std::f64::consts::PI * 0.15 * 0.15 / 4.0),
+            1e-14
+        ));
+    }
+
+    #[test]
+    fn raceway_factor_by_hand() {
+        // ρ_g = 1.293, u_g = 283.97 m/s, ρ_p = 1000, g = 9.81, d_p = 6 mm:
+        // 1.293·283.97²/(1000·9.81·0.006) = 104 266/58.86 = 1771.4 (DESIGN §2.6: "about 1800").
+        let rf = raceway_factor(1.293, 283.97, 1000.0, 9.81, 0.006);
+        assert!(close(rf, 1771.4, 1e-3), "{rf}");
+    }
+
+    #[test]
+    fn face_names_round_trip() {
+        for f in BoxFace::ALL {
+            assert_eq!(f.name().parse::<BoxFace>().unwrap(), f);
+            assert_eq!(BoxFace::ALL[f.index()], f);
+        }
+        assert!("x".parse::<BoxFace>().is_err());
+        assert_eq!(BoxFace::ZMax.axis(), 2);
+        assert!(BoxFace::ZMax.is_max());
+        assert_eq!(BoxFace::YMin.inward_sign(), 1.0);
+    }
+}

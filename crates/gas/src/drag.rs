@@ -1,0 +1,200 @@
+//! Interphase drag closures of the paper (eqs. 4–6), exactly as DESIGN §2.4 writes them.
+//!
+//! All functions are pure. `eps` is the void fraction ε ∈ (0, 1] (values above 1 are treated as
+//! 1: no particles, no drag), `re` the Reynolds number of eq. 6, `d_p` the *drag* diameter D_p.
+//!
+//! How they are used (model A of DESIGN §2.4):
+//! - the gas momentum equation for εu carries the source −β(u − v_s)/ρ_g = −ε F_p (u − v_s);
+//!   written per unit of εu that is the drag *rate* K = F_p (1/s), which is what
+//!   [`GasSolver::step`](crate::GasSolver::step) takes per face;
+//! - each particle feels V_p β/(1−ε)·(u − v_i) ([`particle_coefficient`]) plus −V_p∇p.
+//!
+//! Since Re is built with the interstitial slip ε|v − u| (eq. 6), it is the Reynolds number of the
+//! superficial velocity, and β is exactly the Ergun/Gidaspow coefficient for ε ≤ 0.8.
+
+use crate::GasProps;
+
+/// Void fraction at and below which Ergun's equation is used (eq. 4).
+pub const ERGUN_MAX_VOIDAGE: f64 = 0.8;
+/// Reynolds number above which C_D is constant (eq. 5).
+pub const NEWTON_MIN_REYNOLDS: f64 = 1000.0;
+/// C_D in the Newton regime, Re > 1000 (eq. 5 of the paper prints 0.43; the textbook value is
+/// 0.44).
+pub const NEWTON_DRAG_COEFFICIENT: f64 = 0.43;
+
+/// Particle Reynolds number, eq. 6: Re = ε ρ_g |v − u| D_p / μ_g, with `slip` = |v − u|.
+pub fn reynolds(eps: f64, slip: f64, gas: &GasProps, d_p: f64) -> f64 {
+    eps.min(1.0) * gas.density * slip.abs() * d_p / gas.viscosity
+}
+
+/// Drag coefficient of a single sphere, eq. 5: 24(1 + 0.15 Re^0.687)/Re for Re ≤ 1000, 0.43 above.
+///
+/// Infinite at Re = 0; use [`cd_times_re`] where Re may vanish.
+pub fn drag_coefficient(re: f64) -> f64 {
+    if re > NEWTON_MIN_REYNOLDS {
+        NEWTON_DRAG_COEFFICIENT
+    } else {
+        cd_times_re(re) / re
+    }
+}
+
+/// C_D·Re from eq. 5, finite as Re → 0: 24(1 + 0.15 Re^0.687) for Re ≤ 1000, 0.43 Re above.
+pub fn cd_times_re(re: f64) -> f64 {
+    if re > NEWTON_MIN_REYNOLDS {
+        NEWTON_DRAG_COEFFICIENT * re
+    } else {
+        24.0 * (1.0 + 0.15 * re.powf(0.687))
+    }
+}
+
+/// F_p/(1 − ε): eq. 4 with the factor (1 − ε) taken out, finite for every ε ∈ (0, 1].
+fn fp_per_solid(eps: f64, re: f64, gas: &GasProps, d_p: f64) -> f64 {
+    let e = eps.min(1.0);
+    let visc = gas.viscosity / (gas.density * d_p * d_p);
+    if e <= ERGUN_MAX_VOIDAGE {
+        visc / (e * e) * (150.0 * (1.0 - e) + 1.75 * re)
+    } else {
+        0.75 * visc / e.powf(3.7) * cd_times_re(re)
+    }
+}
+
+/// F_p of eq. 4, in 1/s; this is the drag rate K of the gas momentum equation.
+///
+/// - ε ≤ 0.8 (Ergun): F_p = μ_g(1−ε)/(ρ_g ε² D_p²)·[150(1−ε) + 1.75 Re];
+/// - ε > 0.8 (Wen & Yu): F_p = ¾ C_D μ_g(1−ε)/(ρ_g ε^3.7 D_p²)·Re.
+///
+/// Zero at ε ≥ 1; finite at Re = 0 (C_D·Re is evaluated as one term).
+pub fn fp(eps: f64, re: f64, gas: &GasProps, d_p: f64) -> f64 {
+    (1.0 - eps.min(1.0)) * fp_per_solid(eps, re, gas, d_p)
+}
+
+/// Momentum-exchange coefficient β = ρ_g ε F_p, kg/(m³·s) (DESIGN §2.4). Zero at ε ≥ 1.
+pub fn beta(eps: f64, re: f64, gas: &GasProps, d_p: f64) -> f64 {
+    gas.density * eps.min(1.0) * fp(eps, re, gas, d_p)
+}
+
+/// Drag of one particle per unit slip, V_p β/(1−ε), kg/s: the particle feels this times (u − v_i)
+/// (paper eq. 14 without its pressure part; DESIGN §2.4 model A). `v_p` is the particle's own
+/// (DEM) volume.
+///
+/// Finite as ε → 1, where it becomes the single-sphere drag ¾ V_p μ_g C_D Re/D_p²
+/// (3πμ_g D_p for a Stokes sphere with V_p = πD_p³/6).
+pub fn particle_coefficient(eps: f64, re: f64, gas: &GasProps, d_p: f64, v_p: f64) -> f64 {
+    v_p * gas.density * eps.min(1.0) * fp_per_solid(eps, re, gas, d_p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const AIR: GasProps = GasProps {
+        density: 1.205,
+        viscosity: 1.81e-5,
+    };
+    const DP: f64 = 0.003;
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs()
+    }
+
+    /// Eq. 6: ε = 0.4, |v − u| = 1 m/s: Re = 0.4·1.205·1·0.003/1.81e-5 = 79.8895.
+    #[test]
+    fn reynolds_eq6() {
+        assert!(close(reynolds(0.4, 1.0, &AIR, DP), 79.889_502_762, 1e-10));
+        assert!(close(reynolds(0.4, -1.0, &AIR, DP), 79.889_502_762, 1e-10));
+        assert_eq!(reynolds(0.4, 0.0, &AIR, DP), 0.0);
+    }
+
+    /// Eq. 5 on both sides of Re = 1000: 24(1 + 0.15·1000^0.687)/1000 = 0.438288, then 0.43.
+    #[test]
+    fn drag_coefficient_eq5() {
+        assert!(close(drag_coefficient(1000.0), 0.438_288_14, 1e-8));
+        assert_eq!(drag_coefficient(1000.0001), 0.43);
+        assert_eq!(drag_coefficient(5.0e4), 0.43);
+        // Re = 79.8895: 24(1 + 0.15·79.8895^0.687)/79.8895 = 1.214156.
+        assert!(close(drag_coefficient(79.889_502_762), 1.214_156_162, 1e-8));
+        // Stokes limit: C_D·Re → 24 without NaN.
+        assert_eq!(cd_times_re(0.0), 24.0);
+        assert!(drag_coefficient(0.0).is_infinite());
+        assert!(close(cd_times_re(2000.0), 860.0, 1e-14));
+    }
+
+    /// Eq. 4, Ergun side. ε = 0.4, Re = 79.8895:
+    /// F_p = 1.81e-5·0.6/(1.205·0.16·9e-6)·[90 + 1.75·79.8895] = 6.258644·229.8066 = 1438.278 1/s;
+    /// β = ρ ε F_p = 693.25 = 150(1−ε)²μ/(εD²) + 1.75ρ(1−ε)|v−u|/D = 271.50 + 421.75 (Gidaspow).
+    #[test]
+    fn ergun_side_eq4() {
+        let re = reynolds(0.4, 1.0, &AIR, DP);
+        assert!(close(fp(0.4, re, &AIR, DP), 1_438.278_008, 1e-8));
+        assert!(close(beta(0.4, re, &AIR, DP), 693.25, 1e-10));
+        // ε = 0.8 exactly is still Ergun (|v−u| = 2): F_p = 307.3133, β = 296.25.
+        let re = reynolds(0.8, 2.0, &AIR, DP);
+        assert!(close(fp(0.8, re, &AIR, DP), 307.313_278, 1e-8));
+        assert!(close(beta(0.8, re, &AIR, DP), 296.25, 1e-10));
+    }
+
+    /// Eq. 4, Wen & Yu side, Re ≤ 1000 and Re > 1000.
+    /// ε = 0.9, |v−u| = 2: Re = 359.503, C_D = 0.637406, F_p = 42.35761 1/s,
+    /// β = ¾C_D ρ(1−ε)|v−u| ε^−1.7/D = 45.93683.
+    /// ε = 0.9, |v−u| = 10: Re = 1797.51 > 1000, C_D = 0.43, F_p = 142.87416, β = 154.94703.
+    #[test]
+    fn wen_yu_side_eq4() {
+        let re = reynolds(0.9, 2.0, &AIR, DP);
+        assert!(close(fp(0.9, re, &AIR, DP), 42.357_609_05, 1e-8));
+        assert!(close(beta(0.9, re, &AIR, DP), 45.936_827_01, 1e-8));
+        let re = reynolds(0.9, 10.0, &AIR, DP);
+        assert!(re > 1000.0);
+        assert!(close(fp(0.9, re, &AIR, DP), 142.874_159_6, 1e-8));
+        assert!(close(beta(0.9, re, &AIR, DP), 154.947_026_1, 1e-8));
+        // The switch at ε = 0.8 is a jump (the paper's closure is discontinuous there).
+        let re = reynolds(0.8, 2.0, &AIR, DP);
+        let above = fp(0.800_000_1, re, &AIR, DP);
+        assert!(above != fp(0.8, re, &AIR, DP));
+    }
+
+    #[test]
+    fn limits_are_finite() {
+        for &e in &[1e-3, 0.4, 0.8, 0.81, 0.999_999, 1.0, 1.2] {
+            for &re in &[0.0, 1e-12, 1.0, 1000.0, 1e6] {
+                let b = beta(e, re, &AIR, DP);
+                let c = particle_coefficient(e, re, &AIR, DP, 1e-7);
+                assert!(b.is_finite() && b >= 0.0, "β({e}, {re}) = {b}");
+                assert!(c.is_finite() && c > 0.0, "coef({e}, {re}) = {c}");
+            }
+        }
+        assert_eq!(beta(1.0, 10.0, &AIR, DP), 0.0);
+        assert_eq!(fp(1.0, 0.0, &AIR, DP), 0.0);
+    }
+
+    /// ε = 1, Re → 0: V_p β/(1−ε) with V_p = πD³/6 is Stokes drag 3πμD.
+    #[test]
+    fn single_sphere_stokes_limit() {
+        let vp = std::f64::consts::PI * DP.powi(3) / 6.0;
+        let c = particle_coefficient(1.0, 0.0, &AIR, DP, vp);
+        assert!(close(
+            c,
+            3.0 * std::f64::consts::PI * AIR.viscosity * DP,
+            1e-12
+        ));
+    }
+
+    /// Summed over a cell, V_p β/(1−ε) gives back β·V_cell: Σ V_p = (1−ε)V_cell (force pairing).
+    #[test]
+    fn particle_and_gas_forces_pair() {
+        let (eps, re, v_cell) = (0.45, 50.0, 1e-6);
+        let n = 100.0;
+        let vp = (1.0 - eps) * v_cell / n;
+        let total = n * particle_coefficient(eps, re, &AIR, DP, vp);
+        assert!(close(total, beta(eps, re, &AIR, DP) * v_cell, 1e-12));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn beta_finite_nonnegative(eps in 0.05f64..1.0, slip in 0.0f64..500.0) {
+            let re = reynolds(eps, slip, &AIR, DP);
+            let b = beta(eps, re, &AIR, DP);
+            proptest::prop_assert!(b.is_finite() && b >= 0.0);
+            proptest::prop_assert!(fp(eps, re, &AIR, DP).is_finite());
+        }
+    }
+}

@@ -1,0 +1,1355 @@
+//! The SOLA solver: explicit momentum predictor, semi-implicit drag, and the red-black
+//! pressure–velocity iteration on the void-fraction continuity. The discrete equations are written
+//! out in the crate documentation.
+
+use rayon::prelude::*;
+
+use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, TuyereFlow};
+use crate::grid::{other_axes, CellField, FaceField, FaceFields, Grid, Raw, X, Y, Z};
+use crate::GasError;
+
+/// Physical properties of the gas.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GasProps {
+    /// Density ρ_g, kg/m³ (constant: the gas is incompressible).
+    pub density: f64,
+    /// Dynamic viscosity μ_g, Pa·s (used only by the drag closures; the flow is inviscid).
+    pub viscosity: f64,
+}
+
+impl GasProps {
+    /// Air at 20 °C (DESIGN §2.6).
+    pub const AIR_20C: GasProps = GasProps {
+        density: 1.205,
+        viscosity: 1.81e-5,
+    };
+
+    fn validate(&self) -> Result<(), GasError> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !(positive(self.density) && positive(self.viscosity)) {
+            return Err(GasError::Props(format!(
+                "density = {} and viscosity = {} must be positive and finite",
+                self.density, self.viscosity
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Numerical parameters of the SOLA method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolaParams {
+    /// Donor-cell weight α ∈ (0, 1] of SOLA's advection blend: 1 is full donor cell (upwind),
+    /// smaller values add centred differencing. Also caps the Courant number (Hirt et al.:
+    /// stability needs |u|Δt/Δx < α).
+    pub alpha: f64,
+    /// Over-relaxation ω ∈ (0, 2) of the pressure iteration.
+    pub omega: f64,
+    /// Convergence: max|D| ≤ tolerance·U_ref/Δx_min (see [`StepReport::threshold`]).
+    pub tolerance: f64,
+    /// Sweeps after which the iteration gives up and reports `converged = false`.
+    pub max_iterations: usize,
+    /// Courant number of [`GasSolver::max_stable_dt`].
+    pub courant: f64,
+    /// Lower bound of the velocity scale U_ref of the convergence test, m/s.
+    pub reference_velocity: f64,
+    /// Grids with at least this many cells run their kernels on the rayon pool; smaller ones run
+    /// sequentially. Either way the arithmetic, and so the result, is the same bit for bit.
+    pub parallel_min_cells: usize,
+}
+
+impl Default for SolaParams {
+    fn default() -> Self {
+        SolaParams {
+            alpha: 1.0,
+            omega: 1.7,
+            tolerance: 1e-4,
+            max_iterations: 20_000,
+            courant: 0.3,
+            reference_velocity: 0.0,
+            parallel_min_cells: 50_000,
+        }
+    }
+}
+
+impl SolaParams {
+    fn validate(&self) -> Result<(), GasError> {
+        let bad = |m: String| Err(GasError::Params(m));
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return bad(format!("alpha = {} must be in (0, 1]", self.alpha));
+        }
+        if !(self.omega > 0.0 && self.omega < 2.0) {
+            return bad(format!("omega = {} must be in (0, 2)", self.omega));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return bad(format!("tolerance = {} must be positive", self.tolerance));
+        }
+        if self.max_iterations == 0 {
+            return bad("max_iterations must be at least 1".into());
+        }
+        if !(self.courant > 0.0 && self.courant <= 1.0) {
+            return bad(format!("courant = {} must be in (0, 1]", self.courant));
+        }
+        if !(self.reference_velocity >= 0.0 && self.reference_velocity.is_finite()) {
+            return bad(format!(
+                "reference_velocity = {} must be ≥ 0",
+                self.reference_velocity
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What one gas step did. The caller decides what to do with a step that did not converge
+/// (warn, and fail after several in a row).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Sweeps of the pressure iteration.
+    pub iterations: usize,
+    /// Whether max|D| fell to the threshold within [`SolaParams::max_iterations`].
+    pub converged: bool,
+    /// max|D| over the cells in the last sweep, 1/s (infinite if NaN appeared).
+    pub max_divergence: f64,
+    /// The threshold tolerance·U_ref/Δx_min, 1/s.
+    pub threshold: f64,
+}
+
+/// A tuyere prepared for the grid.
+#[derive(Clone, Debug)]
+struct TuyereSetup {
+    face: BoxFace,
+    flow: TuyereFlow,
+    ramp: Ramp,
+    /// Open face cells: tangential physical indices and the share of the opening's area.
+    open: Vec<(usize, usize, f64)>,
+    /// Physical index of the cell in front of the opening's centre.
+    front: [usize; 3],
+}
+
+/// Scratch fields reused every step.
+#[derive(Clone, Debug)]
+struct Work {
+    /// uⁿ with its ghosts.
+    old: FaceFields,
+    /// εⁿ_f uⁿ_f, the volume fluxes that carry momentum.
+    flux: FaceFields,
+    /// εⁿ at faces.
+    efo: FaceFields,
+    /// εⁿ⁺¹ at faces.
+    efn: FaceFields,
+    /// ∂u_f/∂p of the pressure iteration: m·Δt/(ρ_g Δx (1 + ΔtK_f)), m = 1 interior,
+    /// 2 outlet, 0 for prescribed faces.
+    coef: FaceFields,
+    /// ω/(∂D/∂p) per cell (0 where no face can move).
+    inv: CellField,
+    /// (εⁿ⁺¹ − εⁿ)/Δt per cell.
+    deps: CellField,
+    /// δp of the colour being swept, kept for the w pass.
+    dp: CellField,
+}
+
+/// The gas solver: grid, properties, boundary conditions and state (p at cell centres, the
+/// interstitial velocity on faces).
+#[derive(Clone, Debug)]
+pub struct GasSolver {
+    grid: Grid,
+    props: GasProps,
+    params: SolaParams,
+    bcs: BoundaryConditions,
+    tuyeres: Vec<TuyereSetup>,
+    /// Superficial inflow velocity at full blast on each boundary face cell, per box face.
+    full_inflow: [Vec<f64>; 6],
+    /// Box faces whose tangential ghost velocity is zero (inflow carries no tangential momentum).
+    zero_tangential: [bool; 6],
+    p: CellField,
+    vel: FaceFields,
+    eps: CellField,
+    w: Work,
+}
+
+#[inline]
+fn plus(mut p: [usize; 3], a: usize) -> [usize; 3] {
+    p[a] += 1;
+    p
+}
+
+#[inline]
+fn minus(mut p: [usize; 3], a: usize) -> [usize; 3] {
+    p[a] -= 1;
+    p
+}
+
+/// SOLA's blended donor-cell flux m·û, with û = ½(lo + hi) + ½α·sign(m)(lo − hi); `lo` is the
+/// value on the negative side of the flux surface.
+#[inline]
+fn donor(m: f64, lo: f64, hi: f64, alpha: f64) -> f64 {
+    let s = if m >= 0.0 { 1.0 } else { -1.0 };
+    m * (0.5 * (lo + hi) + 0.5 * alpha * s * (lo - hi))
+}
+
+/// |d| for a running maximum, with NaN counted as infinite so it can never pass a test.
+#[inline]
+fn max_abs(m: f64, d: f64) -> f64 {
+    let a = if d.is_nan() { f64::INFINITY } else { d.abs() };
+    if a > m {
+        a
+    } else {
+        m
+    }
+}
+
+/// Area of the disc of centre (cx, cy) and radius r inside [x0, x1]×[y0, y1], by the midpoint rule
+/// in θ (x = cx + r sin θ), which removes the square-root singularity at the rim.
+fn disc_rect_area(c: (f64, f64), r: f64, x: (f64, f64), y: (f64, f64)) -> f64 {
+    let lo = x.0.max(c.0 - r);
+    let hi = x.1.min(c.0 + r);
+    if hi <= lo {
+        return 0.0;
+    }
+    let t0 = ((lo - c.0) / r).clamp(-1.0, 1.0).asin();
+    let t1 = ((hi - c.0) / r).clamp(-1.0, 1.0).asin();
+    const N: usize = 2048;
+    let h = (t1 - t0) / N as f64;
+    let mut sum = 0.0;
+    for s in 0..N {
+        let th = t0 + (s as f64 + 0.5) * h;
+        let half = r * th.cos();
+        let len = (y.1.min(c.1 + half) - y.0.max(c.1 - half)).max(0.0);
+        sum += len * r * th.cos();
+    }
+    sum * h
+}
+
+/// Padded index range of the faces along `a` whose velocity the momentum equation updates.
+fn mobile_range(n: usize, outlet_lo: bool, outlet_hi: bool) -> (usize, usize) {
+    (
+        if outlet_lo { 1 } else { 2 },
+        if outlet_hi { n + 1 } else { n },
+    )
+}
+
+/// Fills the ghost layers of a face field of axis `a`: beyond the boundary faces along `a` a copy
+/// of the boundary value; across the other axes a copy (free slip, outlets) or zero where
+/// `zero_tangential` marks the box face.
+fn fill_face_ghosts(r: &mut Raw, a: usize, n: [usize; 3], zero_tangential: [bool; 6]) {
+    for b in 0..3 {
+        // Ghost and source planes on the high side (the low side is plane 0 from plane 1).
+        let hi = if b == a {
+            (n[b] + 2, n[b] + 1)
+        } else {
+            (n[b] + 1, n[b])
+        };
+        let keep = |side: usize| !(b != a && zero_tangential[2 * b + side]);
+        set_plane(r, b, 0, keep(0).then_some(1));
+        set_plane(r, b, hi.0, keep(1).then_some(hi.1));
+    }
+}
+
+/// Sets padded plane `dst` normal to `b` to a copy of plane `src`, or to zero.
+fn set_plane(r: &mut Raw, b: usize, dst: usize, src: Option<usize>) {
+    match src {
+        Some(src) => {
+            let pairs: Vec<_> = r.plane_ranges(b, dst).zip(r.plane_ranges(b, src)).collect();
+            for (d, s) in pairs {
+                r.data.copy_within(s, d.start);
+            }
+        }
+        None => {
+            let ranges: Vec<_> = r.plane_ranges(b, dst).collect();
+            for d in ranges {
+                r.data[d].fill(0.0);
+            }
+        }
+    }
+}
+
+/// Pressure ghosts: p_ghost = 2p_out − p_adjacent at outlets (p = p_out on the face), a copy
+/// elsewhere (unused there: those face velocities are prescribed).
+fn fill_pressure_ghosts(p: &mut Raw, n: [usize; 3], faces: &[FaceBc; 6]) {
+    for b in 0..3 {
+        for side in 0..2 {
+            let (dst, src) = if side == 0 { (0, 1) } else { (n[b] + 1, n[b]) };
+            set_plane(p, b, dst, Some(src));
+            if let FaceBc::Outlet { pressure } = faces[2 * b + side] {
+                let ranges: Vec<_> = p.plane_ranges(b, dst).collect();
+                for d in ranges {
+                    p.data[d].iter_mut().for_each(|x| *x = 2.0 * pressure - *x);
+                }
+            }
+        }
+    }
+}
+
+/// ε at the faces: the mean of the two neighbouring cells inside, the adjacent cell's value on
+/// the boundary; ghosts are copies.
+fn face_eps(eps: &Raw, out: &mut FaceFields, n: [usize; 3]) {
+    for a in 0..3 {
+        let r = out.raw_mut(a);
+        let (cs, fs) = (eps.st, r.st);
+        let hi: [usize; 3] = std::array::from_fn(|b| n[b] + usize::from(b == a));
+        for k in 1..=hi[2] {
+            for j in 1..=hi[1] {
+                let (c0, f0) = (cs[1] * j + cs[2] * k, fs[1] * j + fs[2] * k);
+                for i in 1..=hi[0] {
+                    let ka = [i, j, k][a];
+                    let (c, f) = (c0 + i, f0 + i);
+                    r.data[f] = if ka == 1 {
+                        eps.data[c]
+                    } else if ka == n[a] + 1 {
+                        eps.data[c - cs[a]]
+                    } else {
+                        0.5 * (eps.data[c - cs[a]] + eps.data[c])
+                    };
+                }
+            }
+        }
+        fill_face_ghosts(r, a, n, [false; 6]);
+    }
+}
+
+/// Everything the momentum predictor of one axis reads.
+struct Predictor<'a> {
+    a: usize,
+    old: [&'a Raw; 3],
+    flux: [&'a Raw; 3],
+    efo: &'a Raw,
+    efn: &'a Raw,
+    p: &'a Raw,
+    k: &'a Raw,
+    vs: &'a Raw,
+    dt: f64,
+    rho: f64,
+    alpha: f64,
+    inv_dx: [f64; 3],
+}
+
+impl Predictor<'_> {
+    /// Flux of a-momentum along a through the centre of cell `c` (per unit area, per ρ_g).
+    #[inline]
+    fn axial(&self, c: [usize; 3]) -> f64 {
+        let a = self.a;
+        let (f, u) = (self.flux[a], self.old[a]);
+        let i = f.idx(c);
+        let s = f.st[a];
+        let m = 0.5 * (f.data[i] + f.data[i + s]);
+        donor(m, u.data[i], u.data[i + s], self.alpha)
+    }
+
+    /// ∇·(εu u_a) at face `p`, the donor-cell advection of εu_a (flat-index form of
+    /// [`Predictor::axial`] and the two edge fluxes per transverse axis). `i` is the face's index.
+    #[inline]
+    fn advection(&self, p: [usize; 3], i: usize) -> f64 {
+        let a = self.a;
+        let (fa, u) = (&self.flux[a].data, &self.old[a].data);
+        let sa = self.old[a].st;
+        let s = sa[a];
+        let al = self.alpha;
+        let hi = donor(0.5 * (fa[i] + fa[i + s]), u[i], u[i + s], al);
+        let lo = donor(0.5 * (fa[i - s] + fa[i]), u[i - s], u[i], al);
+        let mut adv = (hi - lo) * self.inv_dx[a];
+        for b in 0..3 {
+            if b == a {
+                continue;
+            }
+            // The b-faces of cells p − e_a and p, below (at p) and above (at p + e_b) the edge.
+            let fb = &self.flux[b];
+            let sb = fb.st;
+            let dn = fb.idx(p);
+            let up = dn + sb[b];
+            let m_up = 0.5 * (fb.data[up - sb[a]] + fb.data[up]);
+            let m_dn = 0.5 * (fb.data[dn - sb[a]] + fb.data[dn]);
+            let t = sa[b];
+            let g_up = donor(m_up, u[i], u[i + t], al);
+            let g_dn = donor(m_dn, u[i - t], u[i], al);
+            adv += (g_up - g_dn) * self.inv_dx[b];
+        }
+        adv
+    }
+
+    /// The predicted velocity at face `p` (crate docs, "momentum predictor").
+    #[inline]
+    fn predict(&self, p: [usize; 3]) -> f64 {
+        let a = self.a;
+        let i = self.old[a].idx(p);
+        let ic = self.p.idx(p);
+        let kf = self.k.data[i];
+        let grad = (self.p.data[ic] - self.p.data[ic - self.p.st[a]]) * self.inv_dx[a];
+        let inertia = (self.efo.data[i] * self.old[a].data[i] - self.dt * self.advection(p, i))
+            / self.efn.data[i];
+        (inertia - self.dt * grad / self.rho + self.dt * kf * self.vs.data[i])
+            / (1.0 + self.dt * kf)
+    }
+}
+
+/// Runs `body(plane_index, plane)` over the z-planes of `data`, in parallel or not; the work per
+/// plane is the same either way, so the result is too.
+fn for_planes<F>(data: &mut [f64], plane: usize, parallel: bool, body: F)
+where
+    F: Fn(usize, &mut [f64]) + Sync + Send,
+{
+    if parallel {
+        data.par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(k, c)| body(k, c));
+    } else {
+        data.chunks_mut(plane)
+            .enumerate()
+            .for_each(|(k, c)| body(k, c));
+    }
+}
+
+/// Everything a pressure sweep reads besides the velocities.
+///
+/// A red-black sweep visits the cells of one colour, then the other. Cells of one colour share no
+/// face, so within a colour the order of the cells does not matter: the sweep is done z-plane by
+/// z-plane ([`Sweep::plane_pass`]: D, δp, p, u and v in place, all stored in the plane's own
+/// slices), then the w faces between the planes get their one update each
+/// ([`Sweep::w_pass`]). The sequential and the parallel path run these same functions on the same
+/// values, so they agree bit for bit.
+struct Sweep<'a> {
+    n: [usize; 3],
+    deps: &'a [f64],
+    inv: &'a [f64],
+    efn: [&'a [f64]; 3],
+    coef: [&'a [f64]; 3],
+    /// Strides of the cell arrays.
+    cst: [usize; 3],
+    /// Strides of the face arrays, per axis.
+    fst: [[usize; 3]; 3],
+    inv_dx: [f64; 3],
+}
+
+/// The index range of w-plane `k` in a w array with strides `fst[2]`.
+fn fz_plane(fst: [[usize; 3]; 3], k: usize) -> std::ops::Range<usize> {
+    let p = fst[2][2];
+    k * p..(k + 1) * p
+}
+
+impl Sweep<'_> {
+    /// First padded i of colour `colour` in row (j, k): (i + j + k) mod 2 = colour.
+    #[inline]
+    fn first_i(j: usize, k: usize, colour: usize) -> usize {
+        1 + ((1 + j + k + colour) & 1)
+    }
+
+    /// The cells of `colour` in plane `k`: D = (εⁿ⁺¹ − εⁿ)/Δt + Σ_a (ε_f u_f|₊ − ε_f u_f|₋)/Δx_a,
+    /// δp = −D·ω/(∂D/∂p), p += δp, u and v faces corrected; δp is kept for [`Sweep::w_pass`].
+    /// `p`, `u`, `v`, `dp` are plane k's slices, `w` the whole (read-only) w field.
+    /// Returns max|D| of the plane.
+    #[allow(clippy::too_many_arguments)]
+    fn plane_pass(
+        &self,
+        k: usize,
+        colour: usize,
+        p: &mut [f64],
+        u: &mut [f64],
+        v: &mut [f64],
+        dp: &mut [f64],
+        w: &[f64],
+    ) -> f64 {
+        let (cs, [fx, fy, fz]) = (self.cst, self.fst);
+        let [ex, ey, ez] = self.efn;
+        let [cx, cy, _] = self.coef;
+        let (ox, oy) = (fx[2] * k, fy[2] * k);
+        let mut maxd = 0.0;
+        for j in 1..=self.n[1] {
+            let mut i = Self::first_i(j, k, colour);
+            while i <= self.n[0] {
+                let cl = i + cs[1] * j;
+                let c = cl + cs[2] * k;
+                let (xl, yl) = (i + fx[1] * j, i + fy[1] * j);
+                let (xr, yr) = (xl + 1, yl + fy[1]);
+                let wl = i + fz[1] * j + fz[2] * k;
+                let wr = wl + fz[2];
+                let mut d = self.deps[c];
+                d += (ex[ox + xr] * u[xr] - ex[ox + xl] * u[xl]) * self.inv_dx[0];
+                d += (ey[oy + yr] * v[yr] - ey[oy + yl] * v[yl]) * self.inv_dx[1];
+                d += (ez[wr] * w[wr] - ez[wl] * w[wl]) * self.inv_dx[2];
+                maxd = max_abs(maxd, d);
+                let delta = -d * self.inv[c];
+                dp[cl] = delta;
+                p[cl] += delta;
+                u[xr] += cx[ox + xr] * delta;
+                u[xl] -= cx[ox + xl] * delta;
+                v[yr] += cy[oy + yr] * delta;
+                v[yl] -= cy[oy + yl] * delta;
+                i += 2;
+            }
+        }
+        maxd
+    }
+
+    /// The w faces of w-plane `k` (between cell planes k − 1 and k): the one update each gets from
+    /// the cell of `colour` below (+) or above (−) it. `dp` is the whole δp field.
+    fn w_pass(&self, k: usize, colour: usize, w: &mut [f64], dp: &[f64]) {
+        let (cs, fz, cz) = (self.cst, self.fst[2], &self.coef[2][fz_plane(self.fst, k)]);
+        let n = self.n;
+        for j in 1..=n[1] {
+            let (f0, c0) = (fz[1] * j, cs[1] * j + cs[2] * k);
+            // Faces whose lower cell (i, j, k − 1) has the colour: (i + j + k − 1) even ⇔ colour.
+            if k >= 2 {
+                let mut i = Sweep::first_i(j, k - 1, colour);
+                while i <= n[0] {
+                    w[f0 + i] += cz[f0 + i] * dp[c0 + i - cs[2]];
+                    i += 2;
+                }
+            }
+            // Faces whose upper cell (i, j, k) has the colour.
+            if k <= n[2] {
+                let mut i = Sweep::first_i(j, k, colour);
+                while i <= n[0] {
+                    w[f0 + i] -= cz[f0 + i] * dp[c0 + i];
+                    i += 2;
+                }
+            }
+        }
+    }
+
+    /// One red-black sweep over the whole grid; returns max|D|.
+    fn sweep(&self, p: &mut [f64], vel: [&mut [f64]; 3], dp: &mut [f64], parallel: bool) -> f64 {
+        let [u, v, w] = vel;
+        let (cp, up, vp, wp) = (self.cst[2], self.fst[0][2], self.fst[1][2], self.fst[2][2]);
+        let planes = 1..=self.n[2];
+        let mut maxd = 0.0;
+        for colour in 0..2 {
+            let m = if parallel {
+                let w = &*w;
+                p.par_chunks_mut(cp)
+                    .zip(u.par_chunks_mut(up))
+                    .zip(v.par_chunks_mut(vp))
+                    .zip(dp.par_chunks_mut(cp))
+                    .enumerate()
+                    .filter(|(k, _)| planes.contains(k))
+                    .map(|(k, (((p, u), v), dp))| self.plane_pass(k, colour, p, u, v, dp, w))
+                    .reduce(|| 0.0, |a, b| if b > a { b } else { a })
+            } else {
+                let mut m = 0.0;
+                for (k, (((p, u), v), dp)) in p
+                    .chunks_mut(cp)
+                    .zip(u.chunks_mut(up))
+                    .zip(v.chunks_mut(vp))
+                    .zip(dp.chunks_mut(cp))
+                    .enumerate()
+                    .filter(|(k, _)| planes.contains(k))
+                {
+                    let d = self.plane_pass(k, colour, p, u, v, dp, w);
+                    m = if d > m { d } else { m };
+                }
+                m
+            };
+            maxd = max_abs(maxd, m);
+            let w_planes = 1..=self.n[2] + 1;
+            let dp = &*dp;
+            for_planes(w, wp, parallel, |k, plane| {
+                if w_planes.contains(&k) {
+                    self.w_pass(k, colour, plane, dp);
+                }
+            });
+        }
+        maxd
+    }
+}
+
+impl GasSolver {
+    /// A solver at rest (u = 0, p = 0, ε = 1) with the default [`SolaParams`].
+    pub fn new(grid: Grid, props: GasProps, bcs: BoundaryConditions) -> Result<Self, GasError> {
+        Self::with_params(grid, props, bcs, SolaParams::default())
+    }
+
+    /// A solver at rest with the given numerical parameters.
+    pub fn with_params(
+        grid: Grid,
+        props: GasProps,
+        bcs: BoundaryConditions,
+        params: SolaParams,
+    ) -> Result<Self, GasError> {
+        grid.validate()?;
+        props.validate()?;
+        params.validate()?;
+        let n = grid.n;
+        let mut full_inflow: [Vec<f64>; 6] = std::array::from_fn(|f| {
+            let (b, c) = other_axes(f / 2);
+            vec![0.0; n[b] * n[c]]
+        });
+        let mut zero_tangential = [false; 6];
+        let mut has_outlet = false;
+        let mut has_inflow = false;
+        for f in BoxFace::ALL {
+            match &bcs.faces[f.index()] {
+                FaceBc::Wall => {}
+                FaceBc::Inlet { velocity, ramp } => {
+                    if !(velocity.is_finite() && *velocity >= 0.0) {
+                        return Err(GasError::Boundary(format!(
+                            "inlet on {f}: velocity = {velocity} must be finite and ≥ 0"
+                        )));
+                    }
+                    ramp.validate()
+                        .map_err(|m| GasError::Boundary(format!("inlet on {f}: {m}")))?;
+                    full_inflow[f.index()]
+                        .iter_mut()
+                        .for_each(|q| *q = *velocity);
+                    zero_tangential[f.index()] = true;
+                    has_inflow = true;
+                }
+                FaceBc::Outlet { pressure } => {
+                    if !pressure.is_finite() {
+                        return Err(GasError::Boundary(format!(
+                            "outlet on {f}: pressure = {pressure} must be finite"
+                        )));
+                    }
+                    has_outlet = true;
+                }
+            }
+        }
+        let mut tuyeres = Vec::with_capacity(bcs.tuyeres.len());
+        for (index, t) in bcs.tuyeres.iter().enumerate() {
+            let err = |message: String| GasError::Tuyere { index, message };
+            let f = t.face;
+            let a = f.axis();
+            let (b, c) = other_axes(a);
+            if bcs.faces[f.index()] != FaceBc::Wall {
+                return Err(err(format!("face {f} must be a wall to hold a tuyere")));
+            }
+            if n[a] < 2 {
+                return Err(err(format!(
+                    "needs at least 2 cells along its axis (face {f}), the grid has {}",
+                    n[a]
+                )));
+            }
+            if !(t.diameter.is_finite() && t.diameter > 0.0) {
+                return Err(err(format!("diameter = {} must be positive", t.diameter)));
+            }
+            if !(t.blast_volume.is_finite() && t.blast_volume >= 0.0) {
+                return Err(err(format!(
+                    "blast_volume = {} must be finite and ≥ 0",
+                    t.blast_volume
+                )));
+            }
+            if !(t.temperature.is_finite() && t.temperature > 0.0) {
+                return Err(err(format!(
+                    "temperature = {} K must be positive",
+                    t.temperature
+                )));
+            }
+            t.ramp.validate().map_err(err)?;
+            let plane = if f.is_max() { grid.max[a] } else { grid.min[a] };
+            if (t.center[a] - plane).abs() > 1e-6 * grid.dx[a] {
+                return Err(err(format!(
+                    "center {:?} is not on face {f} (coordinate {a} must be {plane})",
+                    t.center
+                )));
+            }
+            let r = 0.5 * t.diameter;
+            for &d in &[b, c] {
+                let slack = 1e-9 * grid.dx[d];
+                if t.center[d] - r < grid.min[d] - slack || t.center[d] + r > grid.max[d] + slack {
+                    return Err(err(format!(
+                        "opening (center {:?}, diameter {}) extends outside face {f}",
+                        t.center, t.diameter
+                    )));
+                }
+            }
+            let mut open = Vec::new();
+            let mut total = 0.0;
+            for jc in 0..n[c] {
+                for jb in 0..n[b] {
+                    let x0 = grid.min[b] + jb as f64 * grid.dx[b];
+                    let y0 = grid.min[c] + jc as f64 * grid.dx[c];
+                    let area = disc_rect_area(
+                        (t.center[b], t.center[c]),
+                        r,
+                        (x0, x0 + grid.dx[b]),
+                        (y0, y0 + grid.dx[c]),
+                    );
+                    if area > 0.0 {
+                        open.push((jb, jc, area));
+                        total += area;
+                    }
+                }
+            }
+            let flow = t.flow();
+            let area_face = grid.face_area(a);
+            for o in &mut open {
+                o.2 /= total;
+                full_inflow[f.index()][o.0 + n[b] * o.1] +=
+                    flow.actual_volume_flow * o.2 / area_face;
+            }
+            let mut front = grid.cell_containing(t.center);
+            front[a] = if f.is_max() { n[a] - 1 } else { 0 };
+            zero_tangential[f.index()] = true;
+            has_inflow = true;
+            tuyeres.push(TuyereSetup {
+                face: f,
+                flow,
+                ramp: t.ramp,
+                open,
+                front,
+            });
+        }
+        if has_inflow && !has_outlet {
+            return Err(GasError::Boundary(
+                "there are inlets but no outlet: the incompressible gas has nowhere to go".into(),
+            ));
+        }
+        let zeros = FaceFields::zeros(&grid);
+        let w = Work {
+            old: zeros.clone(),
+            flux: zeros.clone(),
+            efo: FaceFields::filled(&grid, 1.0),
+            efn: FaceFields::filled(&grid, 1.0),
+            coef: zeros.clone(),
+            inv: CellField::zeros(&grid),
+            deps: CellField::zeros(&grid),
+            dp: CellField::zeros(&grid),
+        };
+        Ok(GasSolver {
+            p: CellField::zeros(&grid),
+            vel: zeros,
+            eps: CellField::filled(&grid, 1.0),
+            grid,
+            props,
+            params,
+            bcs,
+            tuyeres,
+            full_inflow,
+            zero_tangential,
+            w,
+        })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The gas properties.
+    pub fn props(&self) -> &GasProps {
+        &self.props
+    }
+
+    /// The numerical parameters.
+    pub fn params(&self) -> &SolaParams {
+        &self.params
+    }
+
+    /// The boundary conditions.
+    pub fn boundary_conditions(&self) -> &BoundaryConditions {
+        &self.bcs
+    }
+
+    /// Gauge pressure at cell centres, Pa.
+    pub fn pressure(&self) -> &CellField {
+        &self.p
+    }
+
+    /// Interstitial x-velocity on x-faces, m/s.
+    pub fn u(&self) -> &FaceField<X> {
+        &self.vel.x
+    }
+
+    /// Interstitial y-velocity on y-faces, m/s.
+    pub fn v(&self) -> &FaceField<Y> {
+        &self.vel.y
+    }
+
+    /// Interstitial z-velocity on z-faces, m/s.
+    pub fn w(&self) -> &FaceField<Z> {
+        &self.vel.z
+    }
+
+    /// All three face velocities.
+    pub fn velocity(&self) -> &FaceFields {
+        &self.vel
+    }
+
+    /// The void fraction of the last step (1 before the first).
+    pub fn void_fraction(&self) -> &CellField {
+        &self.eps
+    }
+
+    /// Replaces pressure and velocity (e.g. from a checkpoint). Ghost values are rebuilt at the
+    /// next step, so physical values are all that matter.
+    pub fn set_state(
+        &mut self,
+        pressure: &CellField,
+        velocity: &FaceFields,
+    ) -> Result<(), GasError> {
+        if pressure.grid_cells() != self.grid.n || velocity.grid_cells() != self.grid.n {
+            return Err(GasError::Input("state fields are for another grid".into()));
+        }
+        self.p = pressure.clone();
+        self.vel = velocity.clone();
+        Ok(())
+    }
+
+    fn parallel(&self) -> bool {
+        self.grid.num_cells() >= self.params.parallel_min_cells && rayon::current_num_threads() > 1
+    }
+
+    fn check_inputs(
+        &self,
+        dt: f64,
+        t: f64,
+        cells: [&CellField; 2],
+        faces: [(&FaceFields, &str, bool); 2],
+    ) -> Result<(), GasError> {
+        if !(dt.is_finite() && dt > 0.0 && t.is_finite()) {
+            return Err(GasError::Input(format!(
+                "dt = {dt} must be positive and t = {t} finite"
+            )));
+        }
+        for (e, name) in cells.iter().zip(["eps_new", "eps_old"]) {
+            if e.grid_cells() != self.grid.n {
+                return Err(GasError::Input(format!("{name} is for another grid")));
+            }
+            let bad = |x: &f64| !(*x > 0.0 && *x <= 1.0);
+            if let Some(x) = e
+                .raw
+                .rows(e.shape())
+                .find_map(|r| r.iter().find(|x| bad(x)))
+            {
+                return Err(GasError::Input(format!(
+                    "{name} holds {x}: void fraction must be in (0, 1]"
+                )));
+            }
+        }
+        for (ff, name, nonneg) in faces {
+            if ff.grid_cells() != self.grid.n {
+                return Err(GasError::Input(format!("{name} is for another grid")));
+            }
+            let ok = |x: &f64| x.is_finite() && (!nonneg || *x >= 0.0);
+            let rows =
+                ff.x.raw
+                    .rows(ff.x.shape())
+                    .chain(ff.y.raw.rows(ff.y.shape()))
+                    .chain(ff.z.raw.rows(ff.z.shape()));
+            let bad = rows
+                .filter(|r| !r.iter().all(ok))
+                .find_map(|r| r.iter().find(|x| !ok(x)));
+            if let Some(x) = bad {
+                return Err(GasError::Input(format!(
+                    "{name} holds {x}: must be finite{}",
+                    if nonneg { " and ≥ 0" } else { "" }
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances the gas from t to t + dt.
+    ///
+    /// - `eps_new`, `eps_old`: ε at cell centres at t + dt and t, in (0, 1];
+    /// - `drag_k`: the drag rate K_f ≥ 0 (1/s) per face, read on every face whose velocity is
+    ///   computed (interior faces and outlet faces); K = F_p of eq. 4 (see [`crate::drag::fp`]);
+    /// - `solid_vel`: the face-averaged solid velocity v_s on the same faces, m/s.
+    ///
+    /// Inlet velocities are taken at t + dt. A step that does not converge still leaves the
+    /// solver in its last iterate; the report says so.
+    pub fn step(
+        &mut self,
+        dt: f64,
+        t: f64,
+        eps_new: &CellField,
+        eps_old: &CellField,
+        drag_k: &FaceFields,
+        solid_vel: &FaceFields,
+    ) -> Result<StepReport, GasError> {
+        self.check_inputs(
+            dt,
+            t,
+            [eps_new, eps_old],
+            [(drag_k, "drag_k", true), (solid_vel, "solid_vel", false)],
+        )?;
+        let t_new = t + dt;
+        let parallel = self.parallel();
+        self.momentum_stage(dt, t_new, [eps_new, eps_old], drag_k, solid_vel, parallel);
+        self.apply_boundary_values(t_new);
+        self.prepare_iteration(dt, eps_new, eps_old, drag_k);
+        let report = self.iterate(parallel);
+
+        fill_pressure_ghosts(&mut self.p.raw, self.grid.n, &self.bcs.faces);
+        self.eps.clone_from(eps_new);
+        Ok(report)
+    }
+
+    /// Face void fractions, ghosts, and the explicit momentum step (tuyere jets included).
+    fn momentum_stage(
+        &mut self,
+        dt: f64,
+        t_new: f64,
+        [eps_new, eps_old]: [&CellField; 2],
+        drag_k: &FaceFields,
+        solid_vel: &FaceFields,
+        parallel: bool,
+    ) {
+        let n = self.grid.n;
+        face_eps(&eps_old.raw, &mut self.w.efo, n);
+        face_eps(&eps_new.raw, &mut self.w.efn, n);
+        for a in 0..3 {
+            fill_face_ghosts(self.vel.raw_mut(a), a, n, self.zero_tangential);
+        }
+        fill_pressure_ghosts(&mut self.p.raw, n, &self.bcs.faces);
+        self.w.old.clone_from(&self.vel);
+        for a in 0..3 {
+            let (e, u) = (self.w.efo.raw(a), self.w.old.raw(a));
+            let f = self.w.flux.raw_mut(a);
+            for ((f, e), u) in f.data.iter_mut().zip(&e.data).zip(&u.data) {
+                *f = e * u;
+            }
+        }
+
+        self.predict(dt, drag_k, solid_vel, parallel);
+        self.inject_tuyere_momentum(dt, t_new, drag_k, solid_vel);
+    }
+
+    fn outlet(&self, face: usize) -> bool {
+        matches!(self.bcs.faces[face], FaceBc::Outlet { .. })
+    }
+
+    fn predictor<'a>(
+        &'a self,
+        a: usize,
+        dt: f64,
+        drag_k: &'a FaceFields,
+        solid_vel: &'a FaceFields,
+    ) -> Predictor<'a> {
+        Predictor {
+            a,
+            old: self.w.old.raws(),
+            flux: self.w.flux.raws(),
+            efo: self.w.efo.raw(a),
+            efn: self.w.efn.raw(a),
+            p: &self.p.raw,
+            k: drag_k.raw(a),
+            vs: solid_vel.raw(a),
+            dt,
+            rho: self.props.density,
+            alpha: self.params.alpha,
+            inv_dx: self.grid.dx.map(|d| 1.0 / d),
+        }
+    }
+
+    /// Explicit momentum step with old pressure and semi-implicit drag, on every computed face.
+    fn predict(&mut self, dt: f64, drag_k: &FaceFields, solid_vel: &FaceFields, parallel: bool) {
+        let n = self.grid.n;
+        for a in 0..3 {
+            let (lo, hi) = mobile_range(n[a], self.outlet(2 * a), self.outlet(2 * a + 1));
+            let hi_p: [usize; 3] = std::array::from_fn(|b| if b == a { hi } else { n[b] });
+            let lo_p: [usize; 3] = std::array::from_fn(|b| if b == a { lo } else { 1 });
+            // The predictor reads only the copy in `w.old`; the velocity storage is moved out
+            // for writing while `self` is borrowed.
+            let (d0, plane_len) = (self.vel.raw(a).dims[0], self.vel.raw(a).st[2]);
+            let mut out = std::mem::take(&mut self.vel.raw_mut(a).data);
+            {
+                let pred = self.predictor(a, dt, drag_k, solid_vel);
+                for_planes(&mut out, plane_len, parallel, |k, plane| {
+                    if k < lo_p[2] || k > hi_p[2] {
+                        return;
+                    }
+                    for j in lo_p[1]..=hi_p[1] {
+                        for i in lo_p[0]..=hi_p[0] {
+                            plane[i + d0 * j] = pred.predict([i, j, k]);
+                        }
+                    }
+                });
+            }
+            self.vel.raw_mut(a).data = out;
+        }
+    }
+
+    /// Tuyere momentum: on the first interior face in front of every open face cell, the
+    /// advective flux through the centre of the inlet cell is replaced by the jet's
+    /// u_g²·A_ty·share·s²/A_f (crate docs, "tuyere").
+    fn inject_tuyere_momentum(
+        &mut self,
+        dt: f64,
+        t_new: f64,
+        drag_k: &FaceFields,
+        solid_vel: &FaceFields,
+    ) {
+        let n = self.grid.n;
+        for face in BoxFace::ALL {
+            let a = face.axis();
+            let (b, c) = other_axes(a);
+            let mut jet = vec![0.0; n[b] * n[c]];
+            let mut any = false;
+            for ty in self.tuyeres.iter().filter(|t| t.face == face) {
+                let s = ty.ramp.factor(t_new);
+                let m = ty.flow.velocity * ty.flow.velocity * ty.flow.area * s * s
+                    / self.grid.face_area(a);
+                for &(jb, jc, share) in &ty.open {
+                    jet[jb + n[b] * jc] += m * share;
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            let mut corr = Vec::new();
+            {
+                let pred = self.predictor(a, dt, drag_k, solid_vel);
+                for jc in 0..n[c] {
+                    for jb in 0..n[b] {
+                        let m = jet[jb + n[b] * jc];
+                        if m == 0.0 {
+                            continue;
+                        }
+                        let mut cell = [0; 3];
+                        cell[b] = jb + 1;
+                        cell[c] = jc + 1;
+                        cell[a] = if face.is_max() { n[a] } else { 1 };
+                        let grid_flux = pred.axial(cell);
+                        // The first interior face and the change of its advection term.
+                        let (fpos, dadv) = if face.is_max() {
+                            (cell, (m - grid_flux) * pred.inv_dx[a])
+                        } else {
+                            (plus(cell, a), (grid_flux - m) * pred.inv_dx[a])
+                        };
+                        let i = pred.old[a].idx(fpos);
+                        let du = -dt * dadv / (pred.efn.data[i] * (1.0 + dt * pred.k.data[i]));
+                        corr.push((i, du));
+                    }
+                }
+            }
+            let u = self.vel.raw_mut(a);
+            for (i, du) in corr {
+                u.data[i] += du;
+            }
+        }
+    }
+
+    /// Velocities on the prescribed boundary faces at time `t`: walls 0, inlets U·s/ε_f, tuyere
+    /// openings Σ V_act·share·s/(A_f ε_f), into the domain.
+    fn apply_boundary_values(&mut self, t: f64) {
+        let n = self.grid.n;
+        for face in BoxFace::ALL {
+            let a = face.axis();
+            let (b, c) = other_axes(a);
+            let q: Vec<f64> = match &self.bcs.faces[face.index()] {
+                FaceBc::Outlet { .. } => continue,
+                FaceBc::Inlet { velocity, ramp } => vec![velocity * ramp.factor(t); n[b] * n[c]],
+                FaceBc::Wall => {
+                    let mut q = vec![0.0; n[b] * n[c]];
+                    for ty in self.tuyeres.iter().filter(|t| t.face == face) {
+                        let s = ty.ramp.factor(t);
+                        let per_area = ty.flow.actual_volume_flow * s / self.grid.face_area(a);
+                        for &(jb, jc, share) in &ty.open {
+                            q[jb + n[b] * jc] += per_area * share;
+                        }
+                    }
+                    q
+                }
+            };
+            let sign = face.inward_sign();
+            let pa = if face.is_max() { n[a] + 1 } else { 1 };
+            let efn = self.w.efn.raw(a);
+            let u = self.vel.raw_mut(a);
+            for jc in 0..n[c] {
+                for jb in 0..n[b] {
+                    let mut p = [0; 3];
+                    p[a] = pa;
+                    p[b] = jb + 1;
+                    p[c] = jc + 1;
+                    let i = u.idx(p);
+                    u.data[i] = sign * q[jb + n[b] * jc] / efn.data[i];
+                }
+            }
+        }
+    }
+
+    /// The coefficients of the pressure iteration and ∂ε/∂t.
+    fn prepare_iteration(
+        &mut self,
+        dt: f64,
+        eps_new: &CellField,
+        eps_old: &CellField,
+        drag_k: &FaceFields,
+    ) {
+        let n = self.grid.n;
+        let rho = self.props.density;
+        for a in 0..3 {
+            let outlet = [self.outlet(2 * a), self.outlet(2 * a + 1)];
+            let (lo, hi) = mobile_range(n[a], outlet[0], outlet[1]);
+            let k = drag_k.raw(a);
+            let coef = self.w.coef.raw_mut(a);
+            coef.data.iter_mut().for_each(|x| *x = 0.0);
+            let (b, c) = other_axes(a);
+            for kc in 1..=n[c] {
+                for kb in 1..=n[b] {
+                    for ka in lo..=hi {
+                        let mut p = [0; 3];
+                        p[a] = ka;
+                        p[b] = kb;
+                        p[c] = kc;
+                        let i = coef.idx(p);
+                        let m = if ka == 1 || ka == n[a] + 1 { 2.0 } else { 1.0 };
+                        coef.data[i] = m * dt / (rho * self.grid.dx[a] * (1.0 + dt * k.data[i]));
+                    }
+                }
+            }
+        }
+        let inv_dx = self.grid.dx.map(|d| 1.0 / d);
+        let omega = self.params.omega;
+        for kk in 1..=n[2] {
+            for j in 1..=n[1] {
+                for i in 1..=n[0] {
+                    let p = [i, j, kk];
+                    let ci = self.p.raw.idx(p);
+                    let mut diag = 0.0;
+                    for (a, inv) in inv_dx.iter().enumerate() {
+                        let (e, cf) = (self.w.efn.raw(a), self.w.coef.raw(a));
+                        let (l, r) = (e.idx(p), e.idx(plus(p, a)));
+                        diag += (e.data[r] * cf.data[r] + e.data[l] * cf.data[l]) * inv;
+                    }
+                    self.w.inv.raw.data[ci] = if diag > 0.0 { omega / diag } else { 0.0 };
+                    self.w.deps.raw.data[ci] = (eps_new.raw.data[ci] - eps_old.raw.data[ci]) / dt;
+                }
+            }
+        }
+    }
+
+    /// The SOLA pressure–velocity iteration (red-black ordering).
+    fn iterate(&mut self, parallel: bool) -> StepReport {
+        let n = self.grid.n;
+        let mut u_ref = self.params.reference_velocity;
+        for a in 0..3 {
+            let (e, u) = (self.w.efn.raw(a), self.vel.raw(a));
+            let (b, c) = other_axes(a);
+            for kc in 1..=n[c] {
+                for kb in 1..=n[b] {
+                    for ka in 1..=n[a] + 1 {
+                        let mut p = [0; 3];
+                        p[a] = ka;
+                        p[b] = kb;
+                        p[c] = kc;
+                        let i = u.idx(p);
+                        u_ref = u_ref.max((e.data[i] * u.data[i]).abs());
+                    }
+                }
+            }
+        }
+        let deps_max = self.w.deps.values().fold(0.0_f64, |m, d| m.max(d.abs()));
+        let dx_min = self.grid.dx_min();
+        u_ref = u_ref.max(deps_max * dx_min);
+        let threshold = self.params.tolerance * u_ref / dx_min;
+
+        let sweep = Sweep {
+            n,
+            deps: &self.w.deps.raw.data,
+            inv: &self.w.inv.raw.data,
+            efn: [
+                &self.w.efn.x.raw.data,
+                &self.w.efn.y.raw.data,
+                &self.w.efn.z.raw.data,
+            ],
+            coef: [
+                &self.w.coef.x.raw.data,
+                &self.w.coef.y.raw.data,
+                &self.w.coef.z.raw.data,
+            ],
+            cst: self.p.raw.st,
+            fst: [self.vel.x.raw.st, self.vel.y.raw.st, self.vel.z.raw.st],
+            inv_dx: self.grid.dx.map(|d| 1.0 / d),
+        };
+        let mut report = StepReport {
+            iterations: 0,
+            converged: false,
+            max_divergence: f64::INFINITY,
+            threshold,
+        };
+        let FaceFields { x, y, z } = &mut self.vel;
+        let p = &mut self.p.raw.data;
+        let dp = &mut self.w.dp.raw.data;
+        while report.iterations < self.params.max_iterations {
+            report.iterations += 1;
+            let vel = [
+                &mut x.raw.data[..],
+                &mut y.raw.data[..],
+                &mut z.raw.data[..],
+            ];
+            report.max_divergence = sweep.sweep(p, vel, dp, parallel);
+            if report.max_divergence <= threshold {
+                report.converged = true;
+                break;
+            }
+        }
+        report
+    }
+}
+
+mod probe;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bc::Tuyere;
+
+    const AIR: GasProps = GasProps::AIR_20C;
+
+    fn solver(n: [usize; 3], size: [f64; 3], tuyeres: &[Tuyere]) -> GasSolver {
+        let grid = Grid::new(n, [0.0; 3], size).unwrap();
+        let mut bcs =
+            BoundaryConditions::walls().with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
+        bcs.tuyeres = tuyeres.to_vec();
+        GasSolver::new(grid, AIR, bcs).unwrap()
+    }
+
+    fn tuyere(face: BoxFace, center: [f64; 3], diameter: f64, ramp: Ramp) -> Tuyere {
+        Tuyere {
+            face,
+            center,
+            diameter,
+            blast_volume: 1.33e-2,
+            temperature: 293.15,
+            ramp,
+        }
+    }
+
+    /// Rate of change of the grid's total momentum, ρ_g Σ_faces ε_f (u* − uⁿ) V / Δt, produced by
+    /// the explicit momentum step of a gas at rest whose inlet faces are already blowing
+    /// (p = 0, no drag): the momentum the inlets inject into the momentum equations.
+    fn injected_momentum(s: &mut GasSolver, eps: f64, t: f64) -> [f64; 3] {
+        let grid = s.grid.clone();
+        let e = CellField::filled(&grid, eps);
+        let zero = FaceFields::zeros(&grid);
+        face_eps(&e.raw, &mut s.w.efn, grid.n);
+        s.apply_boundary_values(t);
+        let before = s.vel.clone();
+        let dt = 1e-5;
+        s.momentum_stage(dt, t, [&e, &e], &zero, &zero, false);
+        std::array::from_fn(|a| {
+            let (u0, u1, ef) = (before.raw(a), s.vel.raw(a), s.w.efn.raw(a));
+            let (b, c) = other_axes(a);
+            let mut sum = 0.0;
+            for kc in 1..=grid.n[c] {
+                for kb in 1..=grid.n[b] {
+                    for ka in 2..=grid.n[a] {
+                        let mut p = [0; 3];
+                        p[a] = ka;
+                        p[b] = kb;
+                        p[c] = kc;
+                        let i = u0.idx(p);
+                        sum += ef.data[i] * (u1.data[i] - u0.data[i]);
+                    }
+                }
+            }
+            AIR.density * sum * grid.cell_volume() / dt
+        })
+    }
+
+    /// Momentum flux ρ_g u_g² A_ty, for a tuyere smaller than a cell face, one spanning several,
+    /// one on the x+ face (momentum towards −x), one blowing upwards from z-, and in a bed.
+    #[test]
+    fn tuyere_momentum_flux() {
+        let full = Ramp::default();
+        let cases = [
+            (
+                [10, 1, 12],
+                [0.3, 0.03, 0.36],
+                BoxFace::XMin,
+                [0.0, 0.015, 0.1],
+                0.008,
+                1.0,
+            ),
+            (
+                [20, 1, 24],
+                [0.3, 0.03, 0.36],
+                BoxFace::XMin,
+                [0.0, 0.015, 0.1],
+                0.03,
+                1.0,
+            ),
+            (
+                [12, 6, 12],
+                [0.3, 0.3, 0.36],
+                BoxFace::XMin,
+                [0.0, 0.13, 0.1],
+                0.08,
+                1.0,
+            ),
+            (
+                [12, 6, 12],
+                [0.3, 0.3, 0.36],
+                BoxFace::XMax,
+                [0.3, 0.15, 0.2],
+                0.05,
+                1.0,
+            ),
+            (
+                [8, 8, 12],
+                [0.3, 0.3, 0.36],
+                BoxFace::ZMin,
+                [0.11, 0.17, 0.0],
+                0.1,
+                1.0,
+            ),
+            (
+                [12, 6, 12],
+                [0.3, 0.3, 0.36],
+                BoxFace::XMin,
+                [0.0, 0.13, 0.1],
+                0.08,
+                0.42,
+            ),
+        ];
+        for (n, size, face, center, d, eps) in cases {
+            let t = tuyere(face, center, d, full);
+            let f = t.flow();
+            let expected = AIR.density * f.velocity * f.velocity * f.area;
+            let mut s = solver(n, size, &[t]);
+            let m = injected_momentum(&mut s, eps, 1.0);
+            let a = face.axis();
+            let want = face.inward_sign() * expected;
+            assert!(
+                (m[a] - want).abs() < 1e-12 * expected,
+                "{face} D = {d}: {} vs {want}",
+                m[a]
+            );
+            for b in (0..3).filter(|&b| b != a) {
+                assert!(m[b].abs() < 1e-12 * expected, "{face}: transverse {}", m[b]);
+            }
+            // The volume flux over the open face cells is V_act exactly.
+            assert!((-s.boundary_volume_flux(face) - f.actual_volume_flow).abs() < 1e-15);
+        }
+    }
+
+    /// During the ramp the velocity scales as s, the momentum flux as s².
+    #[test]
+    fn tuyere_momentum_scales_as_s_squared() {
+        let ramp = Ramp {
+            start: 0.5,
+            duration: 0.2,
+        };
+        let t = tuyere(BoxFace::XMin, [0.0, 0.015, 0.1], 0.008, ramp);
+        let f = t.flow();
+        let mut s = solver([10, 1, 12], [0.3, 0.03, 0.36], &[t]);
+        let m = injected_momentum(&mut s, 1.0, 0.55);
+        let full = AIR.density * f.velocity * f.velocity * f.area;
+        assert!((m[0] - full / 16.0).abs() < 1e-12 * full);
+        assert!(
+            (-s.boundary_volume_flux(BoxFace::XMin) - f.actual_volume_flow / 4.0).abs() < 1e-15
+        );
+        let mut before_start = solver([10, 1, 12], [0.3, 0.03, 0.36], &s.bcs.tuyeres);
+        assert_eq!(injected_momentum(&mut before_start, 1.0, 0.4)[0], 0.0);
+    }
+
+    /// The shares of the opening over the face cells sum to one and match the exact areas.
+    #[test]
+    fn opening_shares() {
+        let r = 0.01;
+        let whole = disc_rect_area((0.0, 0.0), r, (-1.0, 1.0), (-1.0, 1.0));
+        assert!((whole - std::f64::consts::PI * r * r).abs() < 1e-9 * whole);
+        // A quarter disc.
+        let q = disc_rect_area((0.0, 0.0), r, (0.0, 1.0), (0.0, 1.0));
+        assert!((q - whole / 4.0).abs() < 1e-7 * whole);
+        // The segment beyond x = r/2: r²(acos(1/2) − (1/2)√(3/4)).
+        let seg = disc_rect_area((0.0, 0.0), r, (0.5 * r, 1.0), (-1.0, 1.0));
+        let exact = r * r * ((0.5_f64).acos() - 0.5 * 0.75_f64.sqrt());
+        assert!((seg - exact).abs() < 1e-6 * exact, "{seg} vs {exact}");
+        let t = tuyere(BoxFace::XMin, [0.0, 0.13, 0.1], 0.08, Ramp::default());
+        let s = solver([12, 6, 12], [0.3, 0.3, 0.36], &[t]);
+        let shares: f64 = s.tuyeres[0].open.iter().map(|o| o.2).sum();
+        assert!((shares - 1.0).abs() < 1e-14);
+        assert!(s.tuyeres[0].open.len() > 4);
+    }
+}
