@@ -99,17 +99,17 @@ fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
 /// e = 0.3 at Δt = t_c/50).
 const GAPS: [f64; 3] = [0.37e-4, 1.13e-4, 2.71e-4];
 
-#[test]
-fn restitution_particle_wall() {
+/// Rebound within 1% of e and contact duration within 2% of t_c, for e = 0.3 and 0.9 at every gap.
+fn check_rebound(impact: fn(f64, f64) -> (f64, f64, f64)) {
     for (e, gap) in [0.3, 0.9].into_iter().flat_map(|e| GAPS.map(|g| (e, g))) {
-        let (measured, duration, tc) = wall_impact(e, gap);
-        assert!(
-            (measured / e - 1.0).abs() < 0.01,
-            "e = {e}, gap {gap}: measured {measured}"
-        );
+        let (measured, duration, tc) = impact(e, gap);
         eprintln!(
             "e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
             duration / tc
+        );
+        assert!(
+            (measured / e - 1.0).abs() < 0.01,
+            "e = {e}, gap {gap}: measured {measured}"
         );
         assert!(
             (duration / tc - 1.0).abs() < 0.02,
@@ -119,22 +119,13 @@ fn restitution_particle_wall() {
 }
 
 #[test]
+fn restitution_particle_wall() {
+    check_rebound(wall_impact);
+}
+
+#[test]
 fn restitution_particle_particle() {
-    for (e, gap) in [0.3, 0.9].into_iter().flat_map(|e| GAPS.map(|g| (e, g))) {
-        let (measured, duration, tc) = pair_impact(e, gap);
-        assert!(
-            (measured / e - 1.0).abs() < 0.01,
-            "e = {e}, gap {gap}: measured {measured}"
-        );
-        eprintln!(
-            "e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
-            duration / tc
-        );
-        assert!(
-            (duration / tc - 1.0).abs() < 0.02,
-            "e = {e}: duration {duration} vs t_c {tc}"
-        );
-    }
+    check_rebound(pair_impact);
 }
 
 /// Oblique impact on a wall in gross sliding (tan θ > 7μ(1+e)/2): rigid-body impulse theory
