@@ -6,7 +6,7 @@ use gas::{raceway_factor, BoxFace, FaceBc};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim::build::{prepare, Prepared};
 use sim::run::{resume, run, Outcome, Progress, RunError};
-use sim::scenario::{self, GasSetup, Scenario, ScenarioError};
+use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -127,7 +127,13 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
         print_gas(&sc, &g);
     }
     for (i, v) in d.fixed_bed_voidage.iter().enumerate() {
-        println!("{:<16}voidage {v:.6}", format!("fixed bed {i}"));
+        let when = match sc.fixed_beds[i].voidage {
+            Voidage::Initial => {
+                " (the bed as placed; taken again from the bed when the blast starts)"
+            }
+            Voidage::Value(_) => "",
+        };
+        println!("{:<16}voidage {v:.6}{when}", format!("fixed bed {i}"));
     }
     ExitCode::SUCCESS
 }

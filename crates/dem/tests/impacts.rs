@@ -35,7 +35,7 @@ fn contact_duration(
     end.unwrap() - start.expect("the contact must have started")
 }
 
-fn wall_impact(e: f64, gap: f64) -> (f64, f64, f64) {
+fn wall_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
     let mut walls = [false; 6];
     walls[4] = true; // z-
     let cfg = config(e, 0.3, walls);
@@ -53,13 +53,13 @@ fn wall_impact(e: f64, gap: f64) -> (f64, f64, f64) {
     )
     .unwrap();
     let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(mass());
-    let dt = tc / 50.0;
+    let dt = tc / per_contact;
     let duration = contact_duration(&mut sys, dt, tc, |s| s.particles.pos[0].z - (-0.5) - r);
     let v1 = sys.particles.vel[0].z;
     (v1 / v0, duration, tc)
 }
 
-fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
+fn pair_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
     let cfg = config(e, 0.3, [false; 6]);
     let v0 = 0.5;
     let x0 = 0.5 * D + gap;
@@ -84,7 +84,7 @@ fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
     let m = mass();
     let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(reduced_mass(m, m));
     assert!((sys.min_contact_time() - tc).abs() < 1e-15 || sys.min_contact_time() < tc);
-    let dt = tc / 50.0;
+    let dt = tc / per_contact;
     let duration = contact_duration(&mut sys, dt, tc, |s| {
         s.particles.pos[0].distance(s.particles.pos[1]) - D
     });
@@ -99,12 +99,21 @@ fn pair_impact(e: f64, gap: f64) -> (f64, f64, f64) {
 /// e = 0.3 at Δt = t_c/50).
 const GAPS: [f64; 3] = [0.37e-4, 1.13e-4, 2.71e-4];
 
-/// Rebound within 1% of e and contact duration within 2% of t_c, for e = 0.3 and 0.9 at every gap.
-fn check_rebound(impact: fn(f64, f64) -> (f64, f64, f64)) {
-    for (e, gap) in [0.3, 0.9].into_iter().flat_map(|e| GAPS.map(|g| (e, g))) {
-        let (measured, duration, tc) = impact(e, gap);
+/// Steps per contact time and the restitutions checked with them: the contract's default step
+/// for strong and weak damping, and the coarser step of the shipped laboratory scenarios
+/// (`run.dt = 7.5e-6` s, t_c/25) with their e = 0.9. (At t_c/25, e = 0.3 rebounds 1.1% low.)
+const CASES: [(f64, &[f64]); 2] = [(50.0, &[0.3, 0.9]), (25.0, &[0.9])];
+
+/// Rebound within 1% of e and contact duration within 2% of t_c, at every gap.
+fn check_rebound(impact: fn(f64, f64, f64) -> (f64, f64, f64)) {
+    let cases = CASES
+        .into_iter()
+        .flat_map(|(n, es)| es.iter().map(move |&e| (n, e)))
+        .flat_map(|(n, e)| GAPS.map(|g| (n, e, g)));
+    for (n, e, gap) in cases {
+        let (measured, duration, tc) = impact(e, gap, n);
         eprintln!(
-            "e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
+            "t_c/{n}, e = {e}, gap {gap}: measured {measured}, duration/t_c {}",
             duration / tc
         );
         assert!(

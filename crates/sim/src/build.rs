@@ -2,7 +2,7 @@
 //! and derived numbers.
 
 use crate::checkpoint;
-use crate::coupling::{initial_bed_voidage, Coupling, CouplingParams, FixedBed};
+use crate::coupling::{initial_bed_voidage, Coupling, CouplingParams, FixedBed, InitialVoidage};
 use crate::fill::fill_region;
 use crate::scenario::{Face, Scenario, ScenarioError, Voidage};
 use crate::sources::Sources;
@@ -153,12 +153,13 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
                 max_unconverged_steps: g.max_unconverged_steps,
                 gravity: sc.domain.gravity.into(),
             };
-            let beds = fixed_beds(sc, &grid, &system)?;
+            let (beds, pending) = fixed_beds(sc, &grid, &system)?;
             fixed_bed_voidage = beds.iter().map(|b| b.voidage).collect();
             Some(Coupling::with_fixed_beds(
                 solver,
                 params,
                 &beds,
+                pending,
                 &mut system,
             ))
         }
@@ -218,12 +219,13 @@ fn check_bed_fits(sc: &Scenario, system: &System) -> Result<(), ScenarioError> {
 }
 
 /// The `[[fixed_bed]]` slabs for the coupling: their ends on the domain's faces snapped onto
-/// them, `"initial"` resolved from the particles of `system` at the start.
+/// them, `"initial"` provisionally from the particles of `system` as placed, and the
+/// [`InitialVoidage`] that resolves it from the settled bed when the blast starts.
 fn fixed_beds(
     sc: &Scenario,
     grid: &gas::Grid,
     system: &System,
-) -> Result<Vec<FixedBed>, ScenarioError> {
+) -> Result<(Vec<FixedBed>, Option<InitialVoidage>), ScenarioError> {
     let (dmin, dmax) = (sc.domain.min, sc.domain.max);
     let pbox = sc.particle_box();
     let initial = || {
@@ -258,7 +260,24 @@ fn fixed_beds(
             voidage,
         });
     }
-    Ok(out)
+    let initial: Vec<usize> = (sc.fixed_beds.iter().enumerate())
+        .filter(|(_, b)| b.voidage == Voidage::Initial)
+        .map(|(i, _)| i)
+        .collect();
+    let blast = sc.gas.iter().flat_map(|g| g.inlet.iter()).map(|i| i.start);
+    // The earliest inlet start; with no inlet the bed as placed is the one the gas sees.
+    let first = blast.fold(f64::INFINITY, f64::min);
+    let pending = (!initial.is_empty()).then(|| InitialVoidage {
+        at: if first.is_finite() {
+            first.max(system.time())
+        } else {
+            system.time()
+        },
+        beds: initial,
+        lo: pbox.min.into(),
+        hi: pbox.max.into(),
+    });
+    Ok((out, pending))
 }
 
 /// Index of a face in `dem`'s order (x-, x+, y-, y+, z-, z+).

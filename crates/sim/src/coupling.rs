@@ -42,7 +42,9 @@
 //! cell's overlap with it (so a partly covered cell gets its share), at rest. It enters ε, and
 //! so B_c and C_f, like particles do: the gas feels the fixed bed's Ergun resistance. It adds
 //! nothing to W_f (it does not move), and no particle receives its reaction: the fixed bed takes
-//! it ([`Exchange::on_fixed_beds`]).
+//! it ([`Exchange::on_fixed_beds`]). A fixed bed of `voidage = "initial"` takes the mean voidage
+//! of the particle bed when the blast starts ([`InitialVoidage`]): the settled bed, not the fill
+//! it settled from.
 
 use dem::{Particles, System};
 use gas::{drag, BoxFace, CellField, FaceBc, FaceFields, GasError, GasSolver, Grid};
@@ -106,12 +108,23 @@ pub struct Exchange {
 }
 
 /// A gas-only box with frozen voidage (`[[fixed_bed]]`; the particles are walled off from it).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FixedBed {
     pub min: DVec3,
     pub max: DVec3,
     /// ε_fix, in (0, 1].
     pub voidage: f64,
+}
+
+/// Fixed beds whose voidage is `"initial"`: until `at` (the blast's start) they hold a provisional
+/// value; at the first gas step from `at` on they take [`initial_bed_voidage`] of the particles in
+/// `[lo, hi]` (the particles' box) as they then lie, settled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InitialVoidage {
+    pub at: f64,
+    pub beds: Vec<usize>,
+    pub lo: DVec3,
+    pub hi: DVec3,
 }
 
 /// Which cells a particle overlaps along each axis, and the share of its volume in each.
@@ -149,6 +162,9 @@ pub struct Coupling {
     drag_k: FaceFields,
     solid_vel: FaceFields,
     grad: FaceFields,
+    beds: Vec<FixedBed>,
+    /// The `"initial"` beds still to be resolved, if any.
+    pending: Option<InitialVoidage>,
     /// Solid volume of the fixed beds per cell, m³.
     fixed: Vec<f64>,
     /// B_c = β/(1−ε) per cell, frozen over the gas step.
@@ -301,14 +317,15 @@ impl Coupling {
     /// Couples `gas` to the particles of `system` and sets their first gas forces (the gas as it
     /// is, normally at rest: buoyancy and the drag of still gas).
     pub fn new(gas: GasSolver, params: CouplingParams, system: &mut System) -> Self {
-        Self::with_fixed_beds(gas, params, &[], system)
+        Self::with_fixed_beds(gas, params, &[], None, system)
     }
 
-    /// [`Coupling::new`] with fixed beds in the gas.
+    /// [`Coupling::new`] with fixed beds in the gas, some of them perhaps resolved later.
     pub fn with_fixed_beds(
         gas: GasSolver,
         params: CouplingParams,
         beds: &[FixedBed],
+        pending: Option<InitialVoidage>,
         system: &mut System,
     ) -> Self {
         let grid = gas.grid().clone();
@@ -331,6 +348,8 @@ impl Coupling {
             solid_vel: FaceFields::zeros(&grid),
             grad: FaceFields::zeros(&grid),
             fixed: fixed_solid(&grid, beds),
+            beds: beds.to_vec(),
+            pending,
             cell_b: vec![0.0; cells],
             c_face: per_face(),
             w_face: per_face(),
@@ -414,6 +433,7 @@ impl Coupling {
     /// sets the particles' new gas forces, then starts the next sub-cycle.
     pub fn before_dem_step(&mut self, system: &mut System, dt: f64) -> Result<(), GasFailure> {
         if self.left == 0 {
+            self.resolve_initial_voidage(&system.particles, system.time());
             if self.block > 0 {
                 self.step_gas(system, self.block as f64 * dt)?;
             }
@@ -428,6 +448,39 @@ impl Coupling {
         }
         self.left -= 1;
         Ok(())
+    }
+
+    /// The voidage of each fixed bed, as used now.
+    pub fn fixed_bed_voidage(&self) -> Vec<f64> {
+        self.beds.iter().map(|b| b.voidage).collect()
+    }
+
+    /// Gives the `"initial"` fixed beds the settled bed's voidage once the blast is due (at the
+    /// end of the sub-cycle that reaches it, time `t`). The last step's ε moves with them, so the
+    /// change is no ∂ε/∂t for the gas. A bed less than a cell deep keeps the provisional value,
+    /// which `raceway check` showed.
+    fn resolve_initial_voidage(&mut self, p: &Particles, t: f64) {
+        let Some(pending) = self.pending.as_ref() else {
+            return;
+        };
+        if t < pending.at {
+            return;
+        }
+        let grid = self.gas.grid().clone();
+        if let Some(v) = initial_bed_voidage(&grid, p, pending.lo, pending.hi) {
+            for &b in &pending.beds {
+                self.beds[b].voidage = v;
+            }
+            let fixed = fixed_solid(&grid, &self.beds);
+            let scratch = &mut self.sums.scratch;
+            self.eps_old.copy_to_slice(scratch);
+            for ((e, new), old) in scratch.iter_mut().zip(&fixed).zip(&self.fixed) {
+                *e = (*e - (new - old) / grid.cell_volume()).clamp(self.params.min_voidage, 1.0);
+            }
+            self.eps_old.copy_from_slice(scratch);
+            self.fixed = fixed;
+        }
+        self.pending = None;
     }
 
     /// One gas step over the finished sub-cycle of length `dt_g`, then the new particle forces.

@@ -1,15 +1,30 @@
 //! Seeded random, non-overlapping placement of particles in a region.
 //!
-//! Random sequential addition jams near 38% solids, below what users ask of a fill region (the
-//! contract's own example asks 50%). So the fill picks sites of a face-centred cubic lattice,
-//! with the widest spacing that still offers enough free sites, takes a random subset of them,
-//! and moves each by a random vector shorter than half the spare gap: no two can overlap, any
-//! solids fraction up to ~70% is reachable, and 10^5 particles take milliseconds.
+//! A fill is random sequential addition (RSA): candidate centres are drawn uniformly and kept when
+//! they clear every sphere placed so far. Its positions have no order, so the bed they settle
+//! into is a random packing (solids near 0.6), as a poured bed is. RSA jams near 38% solids and
+//! slows long before, so a region asked to hold more than [`RANDOM_SOLIDS`] is filled from the
+//! sites of a face-centred cubic lattice instead, with the widest spacing that offers enough free
+//! sites, each site moved by a random vector shorter than half the spare gap: any solids fraction
+//! up to ~70% is reachable, but such a bed keeps the lattice's order and settles into a crystal
+//! (solids near 0.66), which is why [`crate::scenario::Scenario::warnings`] warns of it.
 
 use glam::DVec3;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// Highest solids fraction of a region that random sequential addition is asked to reach.
+pub const RANDOM_SOLIDS: f64 = 0.32;
+
+/// Candidates drawn per particle asked for before random addition gives way to the lattice.
+const ATTEMPTS_PER_PARTICLE: usize = 400;
+
+/// Solids fraction that `count` spheres of diameter `d` take of the box [lo, hi].
+pub fn solids_fraction(lo: DVec3, hi: DVec3, d: f64, count: usize) -> f64 {
+    let volume = (hi - lo).max(DVec3::ZERO).element_product();
+    count as f64 * std::f64::consts::PI * d * d * d / 6.0 / volume
+}
 
 /// Why a fill could not be placed.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,6 +51,12 @@ pub fn fill_region(
         return Err(FillError { free_sites: 0 });
     }
     let blocker = Blockers::new(existing, d);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    if solids_fraction(lo, hi, d, count) <= RANDOM_SOLIDS {
+        if let Some(sites) = random_sites(a, b, d, count, &blocker, &mut rng) {
+            return Ok(sites);
+        }
+    }
     // Widest spacing first: the volume per particle sets an upper bound.
     let volume = (b - a + DVec3::splat(d)).element_product();
     let mut spacing = ((volume / count as f64) * std::f64::consts::SQRT_2).cbrt() * 1.2;
@@ -47,7 +68,7 @@ pub fn fill_region(
         let sites = fcc_sites(a, b, spacing, |p| !blocker.blocks(p, reach));
         best = best.max(sites.len());
         if sites.len() >= count {
-            return Ok(pick(sites, count, spacing - d, a, b, seed));
+            return Ok(pick(sites, count, spacing - d, a, b, &mut rng));
         }
         if spacing <= d * 1.0001 {
             return Err(FillError { free_sites: best });
@@ -63,10 +84,9 @@ fn pick(
     spare: f64,
     a: DVec3,
     b: DVec3,
-    seed: u64,
+    rng: &mut ChaCha8Rng,
 ) -> Vec<DVec3> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (chosen, _) = sites.partial_shuffle(&mut rng, count);
+    let (chosen, _) = sites.partial_shuffle(rng, count);
     let radius = 0.5 * spare * 0.999;
     let mut out: Vec<DVec3> = chosen
         .iter()
@@ -84,13 +104,94 @@ fn pick(
             (s + radius * j).clamp(a, b)
         })
         .collect();
-    // Fill bottom-up in id order: ids then read like a pour.
+    bottom_up(&mut out);
+    out
+}
+
+/// Fill bottom-up in id order: ids then read like a pour.
+fn bottom_up(out: &mut [DVec3]) {
     out.sort_by(|p, q| {
         p.z.total_cmp(&q.z)
             .then(p.y.total_cmp(&q.y))
             .then(p.x.total_cmp(&q.x))
     });
-    out
+}
+
+/// Random sequential addition of `count` centres in [a, b], clear of each other by `d` and of
+/// `blocker`; `None` when the attempt budget runs out first.
+fn random_sites(
+    a: DVec3,
+    b: DVec3,
+    d: f64,
+    count: usize,
+    blocker: &Blockers,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<DVec3>> {
+    // Cells of at least d, so that a sphere can only touch the 27 around its own; not more cells
+    // than the count calls for, or a few particles in a huge region would sweep a huge grid.
+    let span = (b - a).max(DVec3::splat(f64::MIN_POSITIVE));
+    let most = (8 * count).max(4096) as f64;
+    let cell = d.max((span.element_product() / most).cbrt());
+    let n = (span / cell).floor().as_uvec3() + glam::UVec3::ONE;
+    let (nx, ny, nz) = (n.x as usize, n.y as usize, n.z as usize);
+    let index = |p: DVec3| {
+        let c = ((p - a) / cell)
+            .floor()
+            .as_uvec3()
+            .min(n - glam::UVec3::ONE);
+        (c.x as usize, c.y as usize, c.z as usize)
+    };
+    const NONE: u32 = u32::MAX;
+    let mut head = vec![NONE; nx * ny * nz];
+    let mut next: Vec<u32> = Vec::with_capacity(count);
+    let mut out: Vec<DVec3> = Vec::with_capacity(count);
+    let d2 = d * d;
+    for _ in 0..count.saturating_mul(ATTEMPTS_PER_PARTICLE) {
+        if out.len() == count {
+            break;
+        }
+        let p = DVec3::new(
+            sample(rng, a.x, b.x),
+            sample(rng, a.y, b.y),
+            sample(rng, a.z, b.z),
+        );
+        let (i, j, k) = index(p);
+        let clear = (k.saturating_sub(1)..(k + 2).min(nz)).all(|kk| {
+            (j.saturating_sub(1)..(j + 2).min(ny)).all(|jj| {
+                (i.saturating_sub(1)..(i + 2).min(nx)).all(|ii| {
+                    let mut q = head[(kk * ny + jj) * nx + ii];
+                    while q != NONE {
+                        if out[q as usize].distance_squared(p) < d2 {
+                            return false;
+                        }
+                        q = next[q as usize];
+                    }
+                    true
+                })
+            })
+        });
+        if !clear || blocker.blocks(p, 0.5 * d) {
+            continue;
+        }
+        let c = (k * ny + j) * nx + i;
+        next.push(head[c]);
+        head[c] = out.len() as u32;
+        out.push(p);
+    }
+    if out.len() < count {
+        return None;
+    }
+    bottom_up(&mut out);
+    Some(out)
+}
+
+/// Uniform in [lo, hi]; a flat region (lo = hi) gives lo.
+fn sample(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    if hi > lo {
+        rng.gen_range(lo..=hi)
+    } else {
+        lo
+    }
 }
 
 /// FCC lattice points with nearest-neighbour distance `s` inside [a, b], where `keep` holds.

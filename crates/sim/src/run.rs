@@ -390,6 +390,11 @@ fn write_summary(
     failure: Option<&RunError>,
 ) -> Result<(), OutputError> {
     let eta = efficiency.report(sc, system, coupling);
+    // `"initial"` fixed beds are resolved when the blast starts: report what the gas saw.
+    let mut derived = derived.clone();
+    if let Some(c) = coupling {
+        derived.fixed_bed_voidage = c.fixed_bed_voidage();
+    }
     let released = o.initial.kinetic() + o.initial.potential + o.initial.elastic
         - (o.last.kinetic() + o.last.potential + o.last.elastic);
     let gas = coupling.map(|c| {
@@ -435,7 +440,7 @@ fn write_summary(
         "efficiency_window": eta.window,
         "efficiency_reason": eta.reason,
         "efficiency_ledger": eta.ledger,
-        "derived": derived,
+        "derived": &derived,
         "scenario": sc,
     });
     write_json(&out.join("summary.json"), &summary)

@@ -370,6 +370,58 @@ fn initial_voidage_is_the_mean_of_the_cells_inside_the_bed() {
     );
 }
 
+/// `"initial"` is the bed the blast meets: a fill settles first, so the fixed bed takes the mean
+/// voidage of the particles as they lie at the first gas step from the inlet's `start` on, not of
+/// the fill they fell from (which `raceway check` shows provisionally).
+#[test]
+fn initial_voidage_is_taken_when_the_blast_starts() {
+    // Two columns of three 10 mm spheres, 7 mm apart, falling onto the floor of 20 mm cells.
+    let mut inserts = String::from("[particles]\ndiameter = 0.01\ndensity = 1000.0\n");
+    for k in 0..3 {
+        for i in 0..2 {
+            inserts += &format!(
+                "[[particles.insert]]\nposition = [{}, 0.01, {}]\n",
+                0.01 + 0.02 * i as f64,
+                0.012 + 0.017 * k as f64
+            );
+        }
+    }
+    let text = column(0.0, 5, &inserts, 0.0)
+        .replace("max = [0.04, 0.02, 0.3]", "max = [0.04, 0.02, 0.1]")
+        .replace("cells = [4, 1, 5]", "cells = [2, 1, 5]")
+        .replace("velocity = 0\n", "velocity = 0\nstart = 0.3\n")
+        + "[[fixed_bed]]\nmin = [0.0, 0.0, 0.08]\nmax = [0.04, 0.02, 0.1]\nvoidage = \"initial\"\n";
+    let mut m = build(&text);
+    let (lo, hi) = (glam::DVec3::ZERO, glam::DVec3::new(0.04, 0.02, 0.08));
+    let grid = m.coupling.as_ref().unwrap().gas().grid().clone();
+    let placed = sim::coupling::initial_bed_voidage(&grid, &m.system.particles, lo, hi).unwrap();
+    assert_eq!(m.derived.fixed_bed_voidage, vec![placed]);
+    let dt = m.derived.dt;
+    let (mut resolved, mut expected) = (None, 0.0);
+    while m.system.time() < 0.4 && resolved.is_none() {
+        // `common::step` taken apart, to see the particles the coupling resolves against.
+        expected = sim::coupling::initial_bed_voidage(&grid, &m.system.particles, lo, hi).unwrap();
+        let before = m.system.time();
+        let c = m.coupling.as_mut().unwrap();
+        c.before_dem_step(&mut m.system, dt).unwrap();
+        if c.fixed_bed_voidage()[0] != placed {
+            resolved = Some(before);
+        }
+        m.system.step(dt).unwrap();
+    }
+    let at = resolved.expect("the fixed bed's voidage was never resolved");
+    let got = m.coupling.as_ref().unwrap().fixed_bed_voidage()[0];
+    println!(
+        "fixed bed voidage: placed {placed:.6}, at t = {at:.5} s {got:.6} (settled {expected:.6})"
+    );
+    assert!((0.3..0.3 + 100.0 * dt).contains(&at), "resolved at {at} s");
+    assert!((got - expected).abs() < 1e-12);
+    assert!(
+        (got - placed).abs() > 0.01,
+        "the bed did not change as it settled"
+    );
+}
+
 /// `series.csv` carries `added_energy`, `removed_mass` and `added_mass` after the ledger's
 /// columns, and `ledger_total` closes with them.
 #[test]

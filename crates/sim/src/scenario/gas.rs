@@ -298,6 +298,19 @@ impl Scenario {
                 }
             }
         }
+        for (k, f) in self.particles.fill.iter().enumerate() {
+            let d = f.diameter.unwrap_or(self.particles.diameter);
+            let solids = crate::fill::solids_fraction(f.min.into(), f.max.into(), d, f.count);
+            if solids > crate::fill::RANDOM_SOLIDS {
+                out.push(format!(
+                    "particles.fill.{k}: {solids:.3} of the region is solids, above the {} that \
+                     random placement reaches, so the particles start on a jittered lattice and \
+                     settle into a crystal (solids near 0.66) rather than a random packing (near \
+                     0.6); a taller region gives a random bed",
+                    crate::fill::RANDOM_SOLIDS
+                ));
+            }
+        }
         out
     }
 
