@@ -1,0 +1,78 @@
+//! A fill settles into the packing a poured bed has.
+//!
+//! Random placement (a region at most `sim::fill::RANDOM_SOLIDS` solids) must settle into a
+//! random packing: solids between random loose (0.55) and random close (0.64) packing (Scott &
+//! Kilgour 1969; Onoda & Liniger 1990). A region asked to hold more starts on a jittered lattice,
+//! which keeps its order: its bed is denser than random close packing, the crystal the shipped
+//! laboratory scenarios once settled into.
+
+mod common;
+use common::*;
+
+/// Solids fraction of the settled bed away from the walls and the surface: the volume of the
+/// particles whose centres lie in the inner box over its volume.
+fn settled_solids(fill_top: f64) -> f64 {
+    let text = format!(
+        r#"
+[run]
+end_time = 0.4
+seed = 3
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.3]
+[particles]
+diameter = 0.006
+density = 1000.0
+[[particles.fill]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, {fill_top}]
+count = 3000
+[contact.particle]
+stiffness = 2.0e3
+restitution = 0.9
+friction = 0.3
+[contact.wall]
+stiffness = 2.0e3
+restitution = 0.9
+friction = 0.3
+"#
+    );
+    let mut m = build(&text);
+    let steps = (0.4 / m.derived.dt).round() as usize;
+    for _ in 0..steps {
+        step(&mut m);
+    }
+    let p = &m.system.particles;
+    let ke: f64 = (0..p.len())
+        .map(|i| 0.5 * p.mass[i] * p.vel[i].length_squared())
+        .sum();
+    // Settled: the rms speed is below 5% of the speed a fall of one diameter gives.
+    let mass: f64 = p.mass.iter().sum();
+    assert!(
+        ke < 0.5 * mass * 0.05f64.powi(2) * 2.0 * G * 0.006,
+        "the bed has not settled: KE {ke} J"
+    );
+    let top = (0..p.len()).map(|i| p.pos[i].z).fold(0.0, f64::max);
+    // Two diameters off the side walls and the floor, three below the surface.
+    let (lo, hi) = ([0.012, 0.012, 0.012], [0.088, 0.088, top - 0.018]);
+    let inside = (0..p.len()).filter(|&i| {
+        let x = p.pos[i];
+        (0..3).all(|a| x[a] > lo[a] && x[a] < hi[a])
+    });
+    let solids: f64 = inside.map(|i| p.mass[i] / 1000.0).sum();
+    solids / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]))
+}
+
+#[test]
+fn random_fill_settles_into_a_random_packing() {
+    // 3000 particles in 0.1 x 0.1 x 0.29 m: 12% solids, placed at random.
+    let random = settled_solids(0.29);
+    // The same particles in 0.1 x 0.1 x 0.09 m: 38% solids, above random placement: a lattice.
+    let lattice = settled_solids(0.09);
+    eprintln!("settled solids fraction: random fill {random:.4}, lattice fill {lattice:.4}");
+    assert!(
+        (0.55..0.64).contains(&random),
+        "random fill settled to {random}"
+    );
+    assert!(lattice > 0.64, "lattice fill settled to {lattice}");
+}
