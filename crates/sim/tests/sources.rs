@@ -316,27 +316,37 @@ fn a_fixed_bed_gives_ergun_pressure_drop() {
     assert!(sum.length() <= 1e-12 * ex.on_fixed_beds.length(), "{ex:?}");
 }
 
+/// Two columns of three spheres, at x = 0.01 and 0.03 m; `layer(k)` is the k-th one's height and
+/// diameter.
+fn two_columns(layer: impl Fn(usize) -> (f64, f64)) -> String {
+    let mut inserts = String::from("[particles]\ndiameter = 0.01\ndensity = 1000.0\n");
+    for k in 0..3 {
+        let (z, d) = layer(k);
+        for x in [0.01, 0.03] {
+            inserts +=
+                &format!("[[particles.insert]]\nposition = [{x}, 0.01, {z}]\ndiameter = {d}\n");
+        }
+    }
+    inserts
+}
+
+/// A 0.04 × 0.02 × 0.1 m column of 20 mm cells holding `particles`, under a 2 cm slab of
+/// `voidage = "initial"`.
+fn initial_slab(particles: &str) -> String {
+    column(0.0, 5, particles, 0.0)
+        .replace("max = [0.04, 0.02, 0.3]", "max = [0.04, 0.02, 0.1]")
+        .replace("cells = [4, 1, 5]", "cells = [2, 1, 5]")
+        + "[[fixed_bed]]\nmin = [0.0, 0.0, 0.08]\nmax = [0.04, 0.02, 0.1]\nvoidage = \"initial\"\n"
+}
+
 /// `voidage = "initial"`: the mean ε of the gas cells wholly inside the particles' box and below
 /// the top of the highest particle. One sphere sits in each 20 mm cell: 10 mm ones in two layers,
 /// 15 mm ones in a third, whose cells reach above the bed top (0.0575 m), so only the two lower
 /// layers count; a slab at the top takes the third layers' voidage.
 #[test]
 fn initial_voidage_is_the_mean_of_the_cells_inside_the_bed() {
-    let mut inserts = String::from("[particles]\ndiameter = 0.01\ndensity = 1000.0\n");
-    for k in 0..3 {
-        for i in 0..2 {
-            let d = if k == 2 { 0.015 } else { 0.01 };
-            inserts += &format!(
-                "[[particles.insert]]\nposition = [{}, 0.01, {}]\ndiameter = {d}\n",
-                0.01 + 0.02 * i as f64,
-                0.01 + 0.02 * k as f64
-            );
-        }
-    }
-    let text = column(0.0, 5, &inserts, 0.0)
-        .replace("max = [0.04, 0.02, 0.3]", "max = [0.04, 0.02, 0.1]")
-        .replace("cells = [4, 1, 5]", "cells = [2, 1, 5]")
-        + "[[fixed_bed]]\nmin = [0.0, 0.0, 0.08]\nmax = [0.04, 0.02, 0.1]\nvoidage = \"initial\"\n";
+    let inserts = two_columns(|k| (0.01 + 0.02 * k as f64, if k == 2 { 0.015 } else { 0.01 }));
+    let text = initial_slab(&inserts);
     let sc = parse_str("initial.toml", &text, &[]).unwrap();
     let m = prepare(&sc).unwrap();
     let expected = 1.0 - std::f64::consts::PI * 0.01f64.powi(3) / 6.0 / 0.02f64.powi(3);
@@ -355,10 +365,7 @@ fn initial_voidage_is_the_mean_of_the_cells_inside_the_bed() {
     // A bed less than a cell deep has no cell inside it: "initial" is undefined.
     let one = "[particles]\ndiameter = 0.01\ndensity = 1000.0\n\
                [[particles.insert]]\nposition = [0.01, 0.01, 0.005]\n";
-    let shallow = column(0.0, 5, one, 0.0)
-        .replace("max = [0.04, 0.02, 0.3]", "max = [0.04, 0.02, 0.1]")
-        .replace("cells = [4, 1, 5]", "cells = [2, 1, 5]")
-        + "[[fixed_bed]]\nmin = [0.0, 0.0, 0.08]\nmax = [0.04, 0.02, 0.1]\nvoidage = \"initial\"\n";
+    let shallow = initial_slab(one);
     let sc = parse_str("initial.toml", &shallow, &[]).unwrap();
     let err = prepare(&sc)
         .err()
@@ -376,21 +383,8 @@ fn initial_voidage_is_the_mean_of_the_cells_inside_the_bed() {
 #[test]
 fn initial_voidage_is_taken_when_the_blast_starts() {
     // Two columns of three 10 mm spheres, 7 mm apart, falling onto the floor of 20 mm cells.
-    let mut inserts = String::from("[particles]\ndiameter = 0.01\ndensity = 1000.0\n");
-    for k in 0..3 {
-        for i in 0..2 {
-            inserts += &format!(
-                "[[particles.insert]]\nposition = [{}, 0.01, {}]\n",
-                0.01 + 0.02 * i as f64,
-                0.012 + 0.017 * k as f64
-            );
-        }
-    }
-    let text = column(0.0, 5, &inserts, 0.0)
-        .replace("max = [0.04, 0.02, 0.3]", "max = [0.04, 0.02, 0.1]")
-        .replace("cells = [4, 1, 5]", "cells = [2, 1, 5]")
-        .replace("velocity = 0\n", "velocity = 0\nstart = 0.3\n")
-        + "[[fixed_bed]]\nmin = [0.0, 0.0, 0.08]\nmax = [0.04, 0.02, 0.1]\nvoidage = \"initial\"\n";
+    let inserts = two_columns(|k| (0.012 + 0.017 * k as f64, 0.01));
+    let text = initial_slab(&inserts).replace("velocity = 0\n", "velocity = 0\nstart = 0.3\n");
     let mut m = build(&text);
     let (lo, hi) = (glam::DVec3::ZERO, glam::DVec3::new(0.04, 0.02, 0.08));
     let grid = m.coupling.as_ref().unwrap().gas().grid().clone();
