@@ -264,15 +264,12 @@ fn fixed_beds(
         .filter(|(_, b)| b.voidage == Voidage::Initial)
         .map(|(i, _)| i)
         .collect();
-    let blast = sc.gas.iter().flat_map(|g| g.inlet.iter()).map(|i| i.start);
     // The earliest inlet start; with no inlet the bed as placed is the one the gas sees.
-    let first = blast.fold(f64::INFINITY, f64::min);
+    let blast = (sc.gas.iter().flat_map(|g| g.inlet.iter()))
+        .map(|i| i.start)
+        .reduce(f64::min);
     let pending = (!initial.is_empty()).then(|| InitialVoidage {
-        at: if first.is_finite() {
-            first.max(system.time())
-        } else {
-            system.time()
-        },
+        at: blast.map_or(system.time(), |s| s.max(system.time())),
         beds: initial,
         lo: pbox.min.into(),
         hi: pbox.max.into(),

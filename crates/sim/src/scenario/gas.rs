@@ -279,8 +279,8 @@ impl Scenario {
         })
     }
 
-    /// Advice that does not stop the run, one line each (the CLI prefixes `warning: FILE: `).
-    pub fn warnings(&self) -> Vec<String> {
+    /// The gas grid's advice for [`Scenario::warnings`]: cells too small for the particles.
+    pub(super) fn gas_warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         if let Some(g) = &self.gas {
             let grid = g.grid(self.domain.min, self.domain.max);
@@ -296,19 +296,6 @@ impl Scenario {
                         grid.dx[a]
                     ));
                 }
-            }
-        }
-        for (k, f) in self.particles.fill.iter().enumerate() {
-            let d = f.diameter.unwrap_or(self.particles.diameter);
-            let solids = crate::fill::solids_fraction(f.min.into(), f.max.into(), d, f.count);
-            if solids > crate::fill::RANDOM_SOLIDS {
-                out.push(format!(
-                    "particles.fill.{k}: {solids:.3} of the region is solids, above the {} that \
-                     random placement reaches, so the particles start on a jittered lattice and \
-                     settle into a crystal (solids near 0.66) rather than a random packing (near \
-                     0.6); a taller region gives a random bed",
-                    crate::fill::RANDOM_SOLIDS
-                ));
             }
         }
         out

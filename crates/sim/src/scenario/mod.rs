@@ -322,6 +322,25 @@ fn default_raceway_voidage() -> f64 {
 }
 
 impl Scenario {
+    /// Advice that does not stop the run, one line each (the CLI prefixes `warning: FILE: `).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = self.gas_warnings();
+        for (k, f) in self.particles.fill.iter().enumerate() {
+            let d = f.diameter.unwrap_or(self.particles.diameter);
+            let solids = crate::fill::solids_fraction(f.min.into(), f.max.into(), d, f.count);
+            if solids > crate::fill::RANDOM_SOLIDS {
+                out.push(format!(
+                    "particles.fill.{k}: {solids:.3} of the region is solids, above the {} that \
+                     random placement reaches, so the particles start on a jittered lattice and \
+                     settle into a crystal (solids near 0.66) rather than a random packing (near \
+                     0.6); a taller region gives a random bed",
+                    crate::fill::RANDOM_SOLIDS
+                ));
+            }
+        }
+        out
+    }
+
     /// An error about `key` (a dotted path such as `run.dt` or `particles.fill.0.count`), located in
     /// this scenario's file: for checks that need more than the file itself (e.g. Δt against t_c/10).
     pub fn error(&self, key: &str, message: impl Into<String>) -> ScenarioError {

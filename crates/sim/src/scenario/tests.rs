@@ -615,3 +615,24 @@ fn small_cells_warn_along_their_axis() {
     assert_eq!(w.len(), 2, "{w:?}");
     assert!(w[0].contains("(8.000000e-3 m)"), "{}", w[0]);
 }
+
+#[test]
+fn a_fill_too_dense_for_random_placement_warns() {
+    // 10 particles in 0.1 x 0.1 x 0.05 m is 0.2% solids: random placement, no warning.
+    assert!(parse(&[]).unwrap().warnings().is_empty());
+    // 1800 in the same box: 1800 x 1.131e-7 / 5e-4 = 0.407 solids, above 0.32.
+    let s = parse_str(
+        "dense.toml",
+        MINIMAL,
+        &["particles.fill.0.count=1800".into()],
+    )
+    .unwrap();
+    let w = s.warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("particles.fill.0: 0.407 of the region is solids"),
+        "{}",
+        w[0]
+    );
+    assert!(w[0].contains("settle into a crystal"));
+}
