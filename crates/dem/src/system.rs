@@ -623,6 +623,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             &p.inv_inertia,
             &p.external,
         );
+        // Distance to the nearest wall is the smaller of these two, per axis; open faces sit at
+        // infinity.
+        let open = |f: usize| if cfg.walls[f] { 0.0 } else { f64::INFINITY };
+        let wall_lo = cfg.domain_min - DVec3::new(open(0), open(2), open(4));
+        let wall_hi = cfg.domain_max + DVec3::new(open(1), open(3), open(5));
         // Chunks keep the per-particle loop a plain indexed loop over slices.
         (
             p.force.par_chunks_mut(CHUNK),
@@ -664,7 +669,17 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     let vp = *v + predict * im * *f;
                     let wp = *w + predict * ii * *t;
                     let mut loaded = *touch;
-                    for (face, hist) in walls.iter_mut().enumerate() {
+                    // Most particles are far from every wall and hold no wall spring: the
+                    // face loop below would skip every face (a margin above round-off keeps
+                    // the shortcut exact).
+                    let gap = (*x - wall_lo).min(wall_hi - *x).min_element();
+                    let reach = r + 0.5 * slip_dt * vp.abs().max_element();
+                    let faces = if loaded == 0 && gap > reach * (1.0 + 1e-9) {
+                        &mut walls[..0]
+                    } else {
+                        &mut walls[..]
+                    };
+                    for (face, hist) in faces.iter_mut().enumerate() {
                         if !cfg.walls[face] {
                             continue;
                         }

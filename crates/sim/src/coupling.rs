@@ -137,6 +137,13 @@ struct Footprint {
     count: Vec<[u8; 3]>,
     /// Shares, `span` per axis per particle: index (3i + a)·span + k.
     share: Vec<f64>,
+    /// Particles by the z-layer of their first cell, in slot order within a layer:
+    /// `by_layer[layer_start[k]..layer_start[k + 1]]`. Lets the layers of the grid be summed in
+    /// parallel, each in a fixed order. Rebuilt with the footprint, so not part of a checkpoint.
+    #[serde(skip)]
+    layer_start: Vec<u32>,
+    #[serde(skip)]
+    by_layer: Vec<u32>,
 }
 
 /// Sums over the grid (physical cells, x fastest).
@@ -261,24 +268,68 @@ impl Footprint {
                     }
                 }
             });
+        // Counting sort by first z-layer (stable).
+        let layers = grid.n[2];
+        self.layer_start.clear();
+        self.layer_start.resize(layers + 1, 0);
+        for f in &self.first {
+            self.layer_start[f[2] as usize + 1] += 1;
+        }
+        for k in 0..layers {
+            self.layer_start[k + 1] += self.layer_start[k];
+        }
+        self.by_layer.clear();
+        self.by_layer.resize(n, 0);
+        let mut next = self.layer_start[..layers].to_vec();
+        for (i, f) in self.first.iter().enumerate() {
+            let slot = &mut next[f[2] as usize];
+            self.by_layer[*slot as usize] = i as u32;
+            *slot += 1;
+        }
     }
 
     /// Calls `f(cell, volume share)` for every cell particle i overlaps, V_{i,c} = V_p·s_x·s_y·s_z.
     #[inline]
     fn for_each_cell(&self, i: usize, n: [usize; 3], volume: f64, mut f: impl FnMut(usize, f64)) {
+        let first_z = self.first[i][2] as usize;
+        for kz in first_z..first_z + self.count[i][2] as usize {
+            let base = n[0] * n[1] * kz;
+            self.for_each_cell_in_layer(i, n, volume, kz, |c, w| f(base + c, w));
+        }
+    }
+
+    /// The same for the cells of z-layer `kz` only, with `cell` indexed within the layer.
+    #[inline]
+    fn for_each_cell_in_layer(
+        &self,
+        i: usize,
+        n: [usize; 3],
+        volume: f64,
+        kz: usize,
+        mut f: impl FnMut(usize, f64),
+    ) {
         let (first, count, span) = (self.first[i], self.count[i], self.span);
+        let Some(mz) = kz.checked_sub(first[2] as usize) else {
+            return;
+        };
+        if mz >= count[2] as usize {
+            return;
+        }
         let s = |a: usize, m: usize| self.share[(3 * i + a) * span + m];
-        for mz in 0..count[2] as usize {
-            let wz = volume * s(2, mz);
-            let kz = first[2] as usize + mz;
-            for my in 0..count[1] as usize {
-                let wy = wz * s(1, my);
-                let row = n[0] * (first[1] as usize + my + n[1] * kz);
-                for mx in 0..count[0] as usize {
-                    f(row + first[0] as usize + mx, wy * s(0, mx));
-                }
+        let wz = volume * s(2, mz);
+        for my in 0..count[1] as usize {
+            let wy = wz * s(1, my);
+            let row = n[0] * (first[1] as usize + my);
+            for mx in 0..count[0] as usize {
+                f(row + first[0] as usize + mx, wy * s(0, mx));
             }
         }
+    }
+
+    /// Particles whose footprint may reach z-layer `kz`, in a fixed order.
+    fn reaching_layer(&self, kz: usize) -> &[u32] {
+        let lo = kz.saturating_sub(self.span - 1);
+        &self.by_layer[self.layer_start[lo] as usize..self.layer_start[kz + 1] as usize]
     }
 }
 
@@ -591,21 +642,34 @@ impl Coupling {
         let n = grid.n;
         self.foot.compute(&grid, p);
         let sums = &mut self.sums;
-        sums.solid.iter_mut().for_each(|x| *x = 0.0);
-        sums.momentum
-            .iter_mut()
-            .for_each(|m| m.iter_mut().for_each(|x| *x = 0.0));
-        for i in 0..p.len() {
-            let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
-            let [mx, my, mz] = &mut sums.momentum;
-            let solid = &mut sums.solid;
-            self.foot.for_each_cell(i, n, vol, |c, w| {
-                solid[c] += w;
-                mx[c] += w * v.x;
-                my[c] += w * v.y;
-                mz[c] += w * v.z;
+        let foot = &self.foot;
+        let [mx, my, mz] = &mut sums.momentum;
+        // Layer by layer in parallel: each layer's sums have one writer and a fixed order of
+        // particles, whatever the thread count.
+        let layer = n[0] * n[1];
+        (
+            sums.solid.par_chunks_mut(layer),
+            mx.par_chunks_mut(layer),
+            my.par_chunks_mut(layer),
+            mz.par_chunks_mut(layer),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(kz, (solid, mx, my, mz))| {
+                for x in [&mut *solid, &mut *mx, &mut *my, &mut *mz] {
+                    x.fill(0.0);
+                }
+                for &i in foot.reaching_layer(kz) {
+                    let i = i as usize;
+                    let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
+                    foot.for_each_cell_in_layer(i, n, vol, kz, |c, w| {
+                        solid[c] += w;
+                        mx[c] += w * v.x;
+                        my[c] += w * v.y;
+                        mz[c] += w * v.z;
+                    });
+                }
             });
-        }
         // ε from the (optionally smoothed) solid volume, clamped.
         let vc = grid.cell_volume();
         sums.scratch.copy_from_slice(&sums.solid);

@@ -428,6 +428,7 @@ fn write_summary(
         "particles": system.particles.len(),
         "particles_lost": system.lost(),
         "neighbour_builds": system.neighbour_builds(),
+        "neighbour_pairs": system.pair_count(),
         "memory_bytes_per_particle": system.memory_bytes() as f64 / system.particles.len().max(1) as f64,
         "energy": {
             "initial_total": o.initial.total(),
