@@ -30,7 +30,9 @@ pub struct Config {
     pub walls: [bool; FACES],
     pub gravity: DVec3,
     pub particle_contact: ContactParams,
-    pub wall_contact: ContactParams,
+    /// The particle–wall law of each face (order x-, x+, y-, y+, z-, z+): a slot's front and
+    /// back walls may be smoother than its floor.
+    pub wall_contact: [ContactParams; FACES],
     /// Largest overlap, as a fraction of the smaller diameter, before the run is declared diverged.
     pub max_overlap: f64,
     /// Verlet skin, m.
@@ -83,7 +85,7 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     pub particles: Particles,
     config: Config,
     pair_law: (N, T),
-    wall_law: (N, T),
+    wall_law: [(N, T); FACES],
     neighbours: NeighbourList,
     pairs: Vec<PairOut>,
     /// Tangential spring of each particle against each face.
@@ -145,6 +147,13 @@ impl FromParams for MindlinCoulomb {
     }
 }
 
+/// The particle–wall laws of the six faces.
+fn wall_laws<N: FromParams, T: FromParams>(config: &Config) -> [(N, T); FACES] {
+    config
+        .wall_contact
+        .map(|c| (N::from_params(&c), T::from_params(&c)))
+}
+
 /// The first offending index, found deterministically whatever the thread count.
 struct FirstBad(AtomicU32);
 
@@ -178,10 +187,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
                 N::from_params(&config.particle_contact),
                 T::from_params(&config.particle_contact),
             ),
-            wall_law: (
-                N::from_params(&config.wall_contact),
-                T::from_params(&config.wall_contact),
-            ),
+            wall_law: wall_laws(&config),
             neighbours: NeighbourList::new(config.skin),
             config,
             particles,
@@ -222,10 +228,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
                 N::from_params(&config.particle_contact),
                 T::from_params(&config.particle_contact),
             ),
-            wall_law: (
-                N::from_params(&config.wall_contact),
-                T::from_params(&config.wall_contact),
-            ),
+            wall_law: wall_laws(&config),
             config,
             particles: state.particles,
             neighbours: state.neighbours,
@@ -302,10 +305,10 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         if !m.is_finite() {
             return f64::INFINITY;
         }
-        self.pair_law
-            .0
-            .contact_time(reduced_mass(m, m))
-            .min(self.wall_law.0.contact_time(m))
+        let walls = (self.wall_law.iter().enumerate())
+            .filter(|&(f, _)| self.config.walls[f])
+            .map(|(_, law)| law.0.contact_time(m));
+        walls.fold(self.pair_law.0.contact_time(reduced_mass(m, m)), f64::min)
     }
 
     /// Advances one velocity-Verlet step of `dt`.
@@ -609,7 +612,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
 
     fn gather(&mut self, slip_dt: f64, predict: f64, kick: f64) -> Result<(), Divergence> {
         let cfg = &self.config;
-        let (wall_n, wall_t) = self.wall_law;
+        let face_laws = self.wall_law;
         let nl = &self.neighbours;
         let pairs = &self.pairs;
         let bad = FirstBad::new();
@@ -695,7 +698,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                         let bit = 1u8 << face;
                         if overlap <= 0.0 {
                             if loaded & bit != 0 {
-                                dw += wall_t.elastic_energy(*hist);
+                                dw += face_laws[face].1.elastic_energy(*hist);
                                 *hist = DVec3::ZERO;
                                 loaded &= !bit;
                             }
@@ -704,6 +707,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                                 continue;
                             }
                         }
+                        let (wall_n, wall_t) = face_laws[face];
                         let mut n = DVec3::ZERO;
                         n[a] = sign;
                         let weight = dashpot_weight(overlap, closing, slip_dt);
@@ -862,11 +866,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         };
         let overlap = self.particles.radius[i] - gap;
         let spring = if overlap > 0.0 {
-            self.wall_law.0.elastic_energy(overlap)
+            self.wall_law[f].0.elastic_energy(overlap)
         } else {
             0.0
         };
-        spring + self.wall_law.1.elastic_energy(self.wall_history[i][f])
+        spring + self.wall_law[f].1.elastic_energy(self.wall_history[i][f])
     }
 
     /// Reads the ledger. Sums run in a fixed order, so the result is the same for any thread count.

@@ -182,6 +182,70 @@ fn oblique_impact_gross_sliding() {
     }
 }
 
+/// Each face has its own wall law: in one box, an oblique impact on a smooth front wall (y−,
+/// μ = 0, e = 0.5) keeps its tangential velocity exactly and rebounds with e = 0.5, while the same
+/// impact on the floor (z−, μ = 0.3, e = 0.9) loses tangential speed by rigid-body impulse theory,
+/// v_t'/v_t = 1 − μ(1+e)/tan θ.
+#[test]
+fn faces_have_their_own_wall_law() {
+    let mut walls = [false; 6];
+    walls[2] = true;
+    walls[4] = true;
+    let mut cfg = config(0.9, 0.3, walls);
+    cfg.wall_contact[2] = params(1.6e4, 0.5, 0.0);
+    let r = 0.5 * D;
+    let (vn, vt) = (1.0, 3.0);
+    let near = -0.5 + r + 1e-5;
+    let mut sys: dem::System = dem::System::new(
+        cfg,
+        [
+            particle(
+                0,
+                DVec3::new(0.0, near, 0.0),
+                DVec3::new(vt, -vn, 0.0),
+                DVec3::ZERO,
+            ),
+            particle(
+                1,
+                DVec3::new(0.0, 0.0, near),
+                DVec3::new(vt, 0.0, -vn),
+                DVec3::ZERO,
+            ),
+        ],
+    )
+    .unwrap();
+    let dt = sys.min_contact_time() / 50.0;
+    // Slots follow a spatial sort: find the particles by id.
+    let slot = |s: &dem::System, id: u64| s.particles.id.iter().position(|&i| i == id).unwrap();
+    run_until(&mut sys, dt, 10_000, |s| {
+        let (p, a, b) = (&s.particles, slot(s, 0), slot(s, 1));
+        p.vel[a].y > 0.0 && p.pos[a].y > near && p.vel[b].z > 0.0 && p.pos[b].z > near
+    });
+    let (p, a, b) = (&sys.particles, slot(&sys, 0), slot(&sys, 1));
+    let (front, floor) = (p.vel[a], p.vel[b]);
+    assert_eq!(
+        front.x, vt,
+        "a frictionless wall exerts no tangential force"
+    );
+    assert_eq!(p.omega[a], DVec3::ZERO);
+    assert!(
+        (front.y / vn - 0.5).abs() < 0.005,
+        "front wall e = {}",
+        front.y / vn
+    );
+    let et_theory = 1.0 - 0.3 * (1.0 + 0.9) / (vt / vn);
+    assert!(
+        (floor.x / vt / et_theory - 1.0).abs() < 0.02,
+        "floor e_t {} vs {et_theory}",
+        floor.x / vt
+    );
+    assert!(
+        (floor.z / vn - 0.9).abs() < 0.005,
+        "floor e = {}",
+        floor.z / vn
+    );
+}
+
 /// Pair forces obey Newton's third law exactly and conserve linear momentum, including
 /// tangential forces with spin.
 #[test]

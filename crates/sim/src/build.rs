@@ -73,7 +73,7 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
         walls,
         gravity: sc.domain.gravity.into(),
         particle_contact: sc.contact.particle,
-        wall_contact: sc.contact.wall,
+        wall_contact: Face::ALL.map(|f| sc.contact.wall_on(f)),
         max_overlap: sc.run.max_overlap,
         // A prepared bed keeps the skin its neighbour list was built with.
         skin: bed

@@ -16,7 +16,7 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 3;
+pub const FORMAT: u32 = 4;
 /// The binary's version; a checkpoint from another version is refused rather than misread.
 pub const BINARY: &str = env!("CARGO_PKG_VERSION");
 /// Name of the checkpoint in a run directory.

@@ -14,6 +14,7 @@ mod sources;
 mod validate;
 
 use std::borrow::Cow;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -213,6 +214,38 @@ pub struct Fill {
 pub struct Contact {
     pub particle: ContactParams,
     pub wall: ContactParams,
+    /// `[contact.face.<face>]`: what differs from `wall` on one face, e.g. smooth front and back
+    /// walls of a slot that stands for a quasi-two-dimensional rig.
+    /// Keyed by the face's name (`"y-"`), checked in validation, so that a bad key in a face's
+    /// table is reported with its path and line.
+    #[serde(default)]
+    pub face: BTreeMap<String, FaceContact>,
+}
+
+/// A face's own particle–wall constants; each one left out is `contact.wall`'s.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaceContact {
+    pub stiffness: Option<f64>,
+    pub restitution: Option<f64>,
+    pub friction: Option<f64>,
+    pub stiffness_ratio: Option<f64>,
+}
+
+impl Contact {
+    /// The particle–wall law on `face`.
+    pub fn wall_on(&self, face: Face) -> ContactParams {
+        let w = self.wall;
+        let Some(f) = self.face.get(face.name()) else {
+            return w;
+        };
+        ContactParams {
+            stiffness: f.stiffness.unwrap_or(w.stiffness),
+            restitution: f.restitution.unwrap_or(w.restitution),
+            friction: f.friction.unwrap_or(w.friction),
+            stiffness_ratio: f.stiffness_ratio.unwrap_or(w.stiffness_ratio),
+        }
+    }
 }
 
 /// The parameters of one contact law, with k_t/k_n defaulting to [`MINDLIN_RATIO`].

@@ -636,3 +636,22 @@ fn a_fill_too_dense_for_random_placement_warns() {
     );
     assert!(w[0].contains("settle into a crystal"));
 }
+
+/// `[contact.face.<face>]` overrides only the constants it names, on its own face, and reaches
+/// the DEM model.
+#[test]
+fn a_face_overrides_the_wall_law_on_that_face_only() {
+    let text = format!("{MINIMAL}\n[contact.face.y-]\nfriction = 0.0\n");
+    let sc = parse_str("dir/box.toml", &text, &[]).unwrap();
+    let (y_min, floor) = (
+        sc.contact.wall_on(Face::YMin),
+        sc.contact.wall_on(Face::ZMin),
+    );
+    assert_eq!(y_min.friction, 0.0);
+    assert_eq!(y_min.stiffness, sc.contact.wall.stiffness);
+    assert_eq!(floor, sc.contact.wall);
+    let built = crate::build::prepare(&sc).unwrap();
+    let laws = built.system.config().wall_contact;
+    assert_eq!(laws[2], y_min);
+    assert_eq!(laws[3], sc.contact.wall);
+}

@@ -28,6 +28,7 @@ pub(super) fn check(s: &Scenario) -> Check {
     c.particles()?;
     c.contact("contact.particle", &s.contact.particle)?;
     c.contact("contact.wall", &s.contact.wall)?;
+    c.face_contacts()?;
     c.output()?;
     c.gas()?;
     c.probes()?;
@@ -220,6 +221,30 @@ impl Checker<'_> {
         }
         self.non_negative(&key("friction"), c.friction)?;
         self.positive(&key("stiffness_ratio"), c.stiffness_ratio)
+    }
+
+    /// `[contact.face.<face>]`: only on a wall, and the merged law must be valid.
+    fn face_contacts(&self) -> Check {
+        for name in self.0.contact.face.keys() {
+            let table = format!("contact.face.{name}");
+            let Some(face) = Face::ALL.into_iter().find(|f| f.name() == name) else {
+                return self.fail(
+                    &table,
+                    format!("no face is called {name:?}: the faces are x-, x+, y-, y+, z-, z+"),
+                );
+            };
+            if !self.0.domain.walls.contains(&face) {
+                return self.fail(
+                    &table,
+                    format!(
+                        "the {} face is not a wall (see domain.walls): no particle touches it",
+                        face.name()
+                    ),
+                );
+            }
+            self.contact(&table, &self.0.contact.wall_on(face))?;
+        }
+        Ok(())
     }
 
     fn output(&self) -> Check {
