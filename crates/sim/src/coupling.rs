@@ -144,6 +144,9 @@ struct Footprint {
     layer_start: Vec<u32>,
     #[serde(skip)]
     by_layer: Vec<u32>,
+    /// Next free place per layer while sorting.
+    #[serde(skip)]
+    layer_next: Vec<u32>,
 }
 
 /// Sums over the grid (physical cells, x fastest).
@@ -280,9 +283,9 @@ impl Footprint {
         }
         self.by_layer.clear();
         self.by_layer.resize(n, 0);
-        let mut next = self.layer_start[..layers].to_vec();
+        self.layer_next.clone_from(&self.layer_start);
         for (i, f) in self.first.iter().enumerate() {
-            let slot = &mut next[f[2] as usize];
+            let slot = &mut self.layer_next[f[2] as usize];
             self.by_layer[*slot as usize] = i as u32;
             *slot += 1;
         }
