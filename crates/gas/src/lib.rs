@@ -164,10 +164,11 @@
 //! for bit the same for any rayon thread count (tested with 1 and 4 threads, which exercises both
 //! paths). Measured on a 2-core machine (`benches/sola.rs`): a sweep costs about 12 ns per cell
 //! and the rest of a step (predictor, face ε, coefficients, checks) about 130 ns per cell; a step
-//! of the 25×1×50 slot with a tuyere takes ≈ 0.21 ms at 3 sweeps. The parallel kernels were no
-//! faster there (within ±5 % at 2·10⁴ and 10⁵ cells), so grids below
-//! [`SolaParams::parallel_min_cells`] (default 50 000; the usual slot has ~1–2·10³ cells) run
-//! sequentially; on more cores the threshold is worth re-measuring.
+//! of the 25×1×50 slot with a tuyere takes ≈ 0.21 ms at 3 sweeps. Grids below
+//! [`SolaParams::parallel_min_cells`] (default 10 000) run sequentially: on the 1 250 cells of that
+//! slot the parallel kernels cost more than they save. On the 22 500 cells of the laboratory
+//! scenarios, coupled to the settled bed at full blast on 2 threads, the parallel kernels took the
+//! gas's share of 800 DEM steps from 2.9 s to 2.6 s.
 
 pub mod bc;
 pub mod drag;

@@ -67,7 +67,7 @@ impl Default for SolaParams {
             max_iterations: 20_000,
             courant: 0.3,
             reference_velocity: 0.0,
-            parallel_min_cells: 50_000,
+            parallel_min_cells: 10_000,
         }
     }
 }
@@ -249,14 +249,12 @@ fn fill_face_ghosts(r: &mut Raw, a: usize, n: [usize; 3], zero_tangential: [bool
 fn set_plane(r: &mut Raw, b: usize, dst: usize, src: Option<usize>) {
     match src {
         Some(src) => {
-            let pairs: Vec<_> = r.plane_ranges(b, dst).zip(r.plane_ranges(b, src)).collect();
-            for (d, s) in pairs {
+            for (d, s) in r.plane_ranges(b, dst).zip(r.plane_ranges(b, src)) {
                 r.data.copy_within(s, d.start);
             }
         }
         None => {
-            let ranges: Vec<_> = r.plane_ranges(b, dst).collect();
-            for d in ranges {
+            for d in r.plane_ranges(b, dst) {
                 r.data[d].fill(0.0);
             }
         }
@@ -271,8 +269,7 @@ fn fill_pressure_ghosts(p: &mut Raw, n: [usize; 3], faces: &[FaceBc; 6]) {
             let (dst, src) = if side == 0 { (0, 1) } else { (n[b] + 1, n[b]) };
             set_plane(p, b, dst, Some(src));
             if let FaceBc::Outlet { pressure } = faces[2 * b + side] {
-                let ranges: Vec<_> = p.plane_ranges(b, dst).collect();
-                for d in ranges {
+                for d in p.plane_ranges(b, dst) {
                     p.data[d].iter_mut().for_each(|x| *x = 2.0 * pressure - *x);
                 }
             }

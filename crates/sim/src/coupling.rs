@@ -199,6 +199,12 @@ pub struct Coupling {
     cell_bu: [Vec<f64>; 3],
     cell_dp: [Vec<f64>; 3],
     forces: Vec<DVec3>,
+    /// Scratch of the parallel sums: per particle chunk (drag, pressure), per face plane
+    /// (gas, boundaries, fixed beds). Refilled at every use, so not part of a checkpoint.
+    #[serde(skip)]
+    chunk_sums: Vec<(DVec3, DVec3)>,
+    #[serde(skip)]
+    plane_sums: Vec<[f64; 3]>,
     exchange: Exchange,
     /// DEM steps in the current sub-cycle, and how many are left.
     block: usize,
@@ -236,6 +242,7 @@ impl Footprint {
             .unwrap_or(1)
             .max(1);
         let span = self.span;
+        let inv_dx = grid.dx.map(|d| 1.0 / d);
         self.first.resize(n, [0; 3]);
         self.count.resize(n, [0; 3]);
         self.share.resize(3 * span * n, 0.0);
@@ -252,7 +259,9 @@ impl Footprint {
                     let (x, r) = (p.pos[i], p.radius[i]);
                     for a in 0..3 {
                         let (lo, dx, na) = (grid.min[a], grid.dx[a], grid.n[a]);
-                        let cell = |y: f64| (((y - lo) / dx).floor().max(0.0) as usize).min(na - 1);
+                        // Truncation is the floor here: below the box the index clamps to 0
+                        // anyway (and `as` saturates), and it avoids a libm call per axis.
+                        let cell = |y: f64| (((y - lo) * inv_dx[a]) as usize).min(na - 1);
                         let (c0, c1) = (cell(x[a] - r), cell(x[a] + r));
                         let c1 = c1.min(c0 + span - 1);
                         firsts[k][a] = c0 as u32;
@@ -419,6 +428,8 @@ impl Coupling {
             cell_bu: per_cell(),
             cell_dp: per_cell(),
             forces: Vec::new(),
+            chunk_sums: Vec::new(),
+            plane_sums: Vec::new(),
             exchange: Exchange::default(),
             block: 0,
             left: 0,
@@ -693,81 +704,108 @@ impl Coupling {
                 .velocity()
                 .copy_to_face_slice(a, &mut self.u_face[a]);
         }
-        // The superficial velocity ε_f u_f of the last gas step, with the face ε it had.
+        // The superficial velocity ε_f u_f of the last gas step, with the face ε it had. Here and
+        // below, z-planes in parallel: every entry has one writer, so any thread count agrees.
         for (a, s) in fs.into_iter().enumerate() {
-            for k in 0..s[2] {
-                for j in 0..s[1] {
-                    for i in 0..s[0] {
-                        let f = flat(s, i, j, k);
-                        let e_f = face_mean(&self.eps_old, n, a, [i, j, k]);
-                        self.flux_face[a][f] = e_f * self.u_face[a][f];
+            let (eps_old, u) = (&self.eps_old, &self.u_face[a]);
+            let plane = s[0] * s[1];
+            self.flux_face[a]
+                .par_chunks_mut(plane)
+                .enumerate()
+                .for_each(|(k, out)| {
+                    for j in 0..s[1] {
+                        for i in 0..s[0] {
+                            let f = i + s[0] * j;
+                            out[f] = face_mean(eps_old, n, a, [i, j, k]) * u[plane * k + f];
+                        }
+                    }
+                });
+        }
+        let (flux, solid, fixed, momentum) =
+            (&self.flux_face, &sums.solid, &self.fixed, &sums.momentum);
+        self.cell_b
+            .par_chunks_mut(layer)
+            .enumerate()
+            .for_each(|(k, out)| {
+                for j in 0..n[1] {
+                    for i in 0..n[0] {
+                        let c = flat(n, i, j, k);
+                        let (e, solid) = (eps[c], solid[c] + fixed[c]);
+                        let mut slip2 = 0.0;
+                        for a in 0..3 {
+                            let mut hi = [i, j, k];
+                            hi[a] += 1;
+                            let superficial = 0.5
+                                * (flux[a][flat(fs[a], i, j, k)]
+                                    + flux[a][flat(fs[a], hi[0], hi[1], hi[2])]);
+                            let vs = if solid > 0.0 {
+                                momentum[a][c] / solid
+                            } else {
+                                0.0
+                            };
+                            slip2 += (superficial / e - vs).powi(2);
+                        }
+                        let re = drag::reynolds(e, slip2.sqrt(), &props, d_p);
+                        out[i + n[0] * j] = drag::particle_coefficient(e, re, &props, d_p, 1.0);
                     }
                 }
-            }
-        }
-        for k in 0..n[2] {
-            for j in 0..n[1] {
-                for i in 0..n[0] {
-                    let c = flat(n, i, j, k);
-                    let (e, solid) = (eps[c], sums.solid[c] + self.fixed[c]);
-                    let mut slip2 = 0.0;
-                    for a in 0..3 {
-                        let mut hi = [i, j, k];
-                        hi[a] += 1;
-                        let flux = &self.flux_face[a];
-                        let superficial = 0.5
-                            * (flux[flat(fs[a], i, j, k)] + flux[flat(fs[a], hi[0], hi[1], hi[2])]);
-                        let vs = if solid > 0.0 {
-                            sums.momentum[a][c] / solid
-                        } else {
-                            0.0
-                        };
-                        slip2 += (superficial / e - vs).powi(2);
-                    }
-                    let re = drag::reynolds(e, slip2.sqrt(), &props, d_p);
-                    self.cell_b[c] = drag::particle_coefficient(e, re, &props, d_p, 1.0);
-                }
-            }
-        }
+            });
 
         // Per face: C_f, W_f, then K_f and v_s,f for the solver, with the new ε.
         let vc = grid.cell_volume();
+        let cell_b = &self.cell_b;
         for a in 0..3 {
             let s = fs[a];
-            for k in 0..s[2] {
-                for j in 0..s[1] {
-                    for i in 0..s[0] {
-                        let f = flat(s, i, j, k);
-                        let q = [i, j, k];
-                        let left = (q[a] > 0).then(|| {
-                            let mut l = q;
-                            l[a] -= 1;
-                            flat(n, l[0], l[1], l[2])
-                        });
-                        let right = (q[a] < n[a]).then(|| flat(n, i, j, k));
-                        // ε_f as the solver takes it, and the face's control volume in the box.
-                        let (eps_f, cv) = match (left, right) {
-                            (Some(l), Some(r)) => (0.5 * (eps[l] + eps[r]), vc),
-                            (Some(c), None) | (None, Some(c)) => (eps[c], 0.5 * vc),
-                            (None, None) => unreachable!("every face has a cell on one side"),
-                        };
-                        let (mut cf, mut wf, mut c_fix) = (0.0, 0.0, 0.0);
-                        for c in [left, right].into_iter().flatten() {
-                            let b = self.cell_b[c];
-                            cf += 0.5 * eps_f * b * (sums.solid[c] + self.fixed[c]) / eps[c];
-                            c_fix += 0.5 * eps_f * b * self.fixed[c] / eps[c];
-                            wf += 0.5 * b * sums.momentum[a][c];
+            let plane = s[0] * s[1];
+            (
+                self.c_face[a].par_chunks_mut(plane),
+                self.w_face[a].par_chunks_mut(plane),
+                self.c_fixed[a].par_chunks_mut(plane),
+                self.k_face[a].par_chunks_mut(plane),
+                self.vs_face[a].par_chunks_mut(plane),
+                self.cv_face[a].par_chunks_mut(plane),
+                self.eps_face[a].par_chunks_mut(plane),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(
+                    |(k, (c_out, w_out, fix_out, k_out, vs_out, cv_out, e_out))| {
+                        for j in 0..s[1] {
+                            for i in 0..s[0] {
+                                let f = i + s[0] * j;
+                                let q = [i, j, k];
+                                let left = (q[a] > 0).then(|| {
+                                    let mut l = q;
+                                    l[a] -= 1;
+                                    flat(n, l[0], l[1], l[2])
+                                });
+                                let right = (q[a] < n[a]).then(|| flat(n, i, j, k));
+                                // ε_f as the solver takes it, and the face's control volume in the box.
+                                let (eps_f, cv) = match (left, right) {
+                                    (Some(l), Some(r)) => (0.5 * (eps[l] + eps[r]), vc),
+                                    (Some(c), None) | (None, Some(c)) => (eps[c], 0.5 * vc),
+                                    (None, None) => {
+                                        unreachable!("every face has a cell on one side")
+                                    }
+                                };
+                                let (mut cf, mut wf, mut c_fix) = (0.0, 0.0, 0.0);
+                                for c in [left, right].into_iter().flatten() {
+                                    let b = cell_b[c];
+                                    cf += 0.5 * eps_f * b * (solid[c] + fixed[c]) / eps[c];
+                                    c_fix += 0.5 * eps_f * b * fixed[c] / eps[c];
+                                    wf += 0.5 * b * momentum[a][c];
+                                }
+                                c_out[f] = cf;
+                                w_out[f] = wf;
+                                fix_out[f] = c_fix;
+                                k_out[f] = cf / (props.density * eps_f * cv);
+                                vs_out[f] = if cf > 0.0 { wf / cf } else { 0.0 };
+                                cv_out[f] = cv;
+                                e_out[f] = eps_f;
+                            }
                         }
-                        self.c_face[a][f] = cf;
-                        self.w_face[a][f] = wf;
-                        self.c_fixed[a][f] = c_fix;
-                        self.k_face[a][f] = cf / (props.density * eps_f * cv);
-                        self.vs_face[a][f] = if cf > 0.0 { wf / cf } else { 0.0 };
-                        self.cv_face[a][f] = cv;
-                        self.eps_face[a][f] = eps_f;
-                    }
-                }
-            }
+                    },
+                );
             self.drag_k.set_axis_from_slice(a, &self.k_face[a]);
             self.solid_vel.set_axis_from_slice(a, &self.vs_face[a]);
         }
@@ -785,33 +823,44 @@ impl Coupling {
             self.grad.copy_to_face_slice(a, &mut self.g_face[a]);
             self.inflow_gradients(a);
             let s = face_shape(n, a);
-            for k in 0..n[2] {
-                for j in 0..n[1] {
-                    for i in 0..n[0] {
-                        let c = flat(n, i, j, k);
-                        let lo = flat(s, i, j, k);
-                        let mut h = [i, j, k];
-                        h[a] += 1;
-                        let hi = flat(s, h[0], h[1], h[2]);
-                        let (u, g, e) = (&self.u_face[a], &self.g_face[a], &self.eps_face[a]);
-                        let to_cell = self.cell_b[c] / self.eps_old.get(i, j, k);
-                        self.cell_bu[a][c] = 0.5 * to_cell * (e[lo] * u[lo] + e[hi] * u[hi]);
-                        self.cell_dp[a][c] = 0.5 * (g[lo] + g[hi]);
+            let (u, g, e) = (&self.u_face[a], &self.g_face[a], &self.eps_face[a]);
+            let (cell_b, eps_old) = (&self.cell_b, &self.eps_old);
+            let layer = n[0] * n[1];
+            (
+                self.cell_bu[a].par_chunks_mut(layer),
+                self.cell_dp[a].par_chunks_mut(layer),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(k, (bu, dp))| {
+                    for j in 0..n[1] {
+                        for i in 0..n[0] {
+                            let c = flat(n, i, j, k);
+                            let lo = flat(s, i, j, k);
+                            let mut h = [i, j, k];
+                            h[a] += 1;
+                            let hi = flat(s, h[0], h[1], h[2]);
+                            let to_cell = cell_b[c] / eps_old.get(i, j, k);
+                            bu[i + n[0] * j] = 0.5 * to_cell * (e[lo] * u[lo] + e[hi] * u[hi]);
+                            dp[i + n[0] * j] = 0.5 * (g[lo] + g[hi]);
+                        }
                     }
-                }
-            }
+                });
         }
         let p = &system.particles;
         let buoyancy = -self.gas.props().density * self.params.gravity;
         self.forces.resize(p.len(), DVec3::ZERO);
         let (foot, bu, b, dp) = (&self.foot, &self.cell_bu, &self.cell_b, &self.cell_dp);
-        // Per chunk: the drag and the pressure-plus-buoyancy parts of the forces.
-        let sums: Vec<(DVec3, DVec3)> = self
-            .forces
+        // Per chunk: the drag and the pressure-plus-buoyancy parts of the forces, summed in chunk
+        // order afterwards (so in the same order for any thread count).
+        self.chunk_sums
+            .resize(p.len().div_ceil(CHUNK), (DVec3::ZERO, DVec3::ZERO));
+        self.forces
             .par_chunks_mut(CHUNK)
+            .zip(self.chunk_sums.par_iter_mut())
             .enumerate()
-            .map(|(c, fs)| {
-                let mut acc = (DVec3::ZERO, DVec3::ZERO);
+            .for_each(|(c, (fs, acc))| {
+                *acc = (DVec3::ZERO, DVec3::ZERO);
                 for (k, f) in fs.iter_mut().enumerate() {
                     let i = c * CHUNK + k;
                     let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
@@ -827,10 +876,9 @@ impl Coupling {
                     acc.0 += drag;
                     acc.1 += pressure;
                 }
-                acc
-            })
-            .collect();
-        let (drag, pressure) = sums
+            });
+        let (drag, pressure) = self
+            .chunk_sums
             .iter()
             .fold((DVec3::ZERO, DVec3::ZERO), |a, b| (a.0 + b.0, a.1 + b.1));
         system.set_external_forces(&self.forces);
@@ -901,7 +949,7 @@ impl Coupling {
     /// The drag reaction face by face: B_f(Φ_f u_f − Σφv) on the gas where the solver computes
     /// the face velocity (as ρ_g ε_f K_f (u_f − v_s,f) V_f, the form the solver uses), on the
     /// boundary where it is prescribed.
-    fn exchange_balance(&self, on_particles: DVec3, pressure: DVec3) -> Exchange {
+    fn exchange_balance(&mut self, on_particles: DVec3, pressure: DVec3) -> Exchange {
         let n = self.gas.grid().n;
         let rho = self.gas.props().density;
         let faces = &self.gas.boundary_conditions().faces;
@@ -910,34 +958,54 @@ impl Coupling {
         let mut on_fixed_beds = DVec3::ZERO;
         for a in 0..3 {
             let s = face_shape(n, a);
-            for k in 0..s[2] {
-                for j in 0..s[1] {
-                    for i in 0..s[0] {
-                        let f = flat(s, i, j, k);
-                        let along = [i, j, k][a];
-                        let solved = if along == 0 || along == n[a] {
-                            let face = 2 * a + usize::from(along == n[a]);
-                            matches!(faces[face], FaceBc::Outlet { .. })
-                        } else {
-                            true
-                        };
-                        let u = self.u_face[a][f];
-                        let drag = self.c_face[a][f] * u - self.w_face[a][f];
-                        on_fixed_beds[a] += self.c_fixed[a][f] * u;
-                        if self.inflow[a][f] {
-                            // Paid for by the inlet pressure (`inflow_gradients`).
-                            on_gas[a] -= drag;
-                        } else if solved {
-                            on_gas[a] -= rho
-                                * self.eps_face[a][f]
-                                * self.k_face[a][f]
-                                * (u - self.vs_face[a][f])
-                                * self.cv_face[a][f];
-                        } else {
-                            on_boundaries[a] -= drag;
+            let plane = s[0] * s[1];
+            let (u, c, w, fix) = (
+                &self.u_face[a],
+                &self.c_face[a],
+                &self.w_face[a],
+                &self.c_fixed[a],
+            );
+            let (inflow, e, kf, vs, cv) = (
+                &self.inflow[a],
+                &self.eps_face[a],
+                &self.k_face[a],
+                &self.vs_face[a],
+                &self.cv_face[a],
+            );
+            self.plane_sums.resize(s[2], [0.0; 3]);
+            // Per face plane (gas, boundaries, fixed beds), then summed in plane order.
+            self.plane_sums
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, out)| {
+                    *out = [0.0; 3];
+                    for j in 0..s[1] {
+                        for i in 0..s[0] {
+                            let f = plane * k + i + s[0] * j;
+                            let along = [i, j, k][a];
+                            let solved = if along == 0 || along == n[a] {
+                                let face = 2 * a + usize::from(along == n[a]);
+                                matches!(faces[face], FaceBc::Outlet { .. })
+                            } else {
+                                true
+                            };
+                            let drag = c[f] * u[f] - w[f];
+                            out[2] += fix[f] * u[f];
+                            if inflow[f] {
+                                // Paid for by the inlet pressure (`inflow_gradients`).
+                                out[0] -= drag;
+                            } else if solved {
+                                out[0] -= rho * e[f] * kf[f] * (u[f] - vs[f]) * cv[f];
+                            } else {
+                                out[1] -= drag;
+                            }
                         }
                     }
-                }
+                });
+            for p in &self.plane_sums {
+                on_gas[a] += p[0];
+                on_boundaries[a] += p[1];
+                on_fixed_beds[a] += p[2];
             }
         }
         Exchange {
