@@ -8,9 +8,12 @@
 
 mod common;
 use common::*;
+use sim::coupling::segment_fraction;
 
-/// Solids fraction of the settled bed away from the walls and the surface: the volume of the
-/// particles whose centres lie in the inner box over its volume.
+/// Solids fraction of the settled bed away from the walls and the surface: the particle volume
+/// inside an inner box over its volume. Each sphere counts with the share of it that lies inside
+/// (per axis, the spherical segments of [`segment_fraction`]), so that a sphere crossing the box's
+/// faces does not swing the estimate by its whole volume, as counting centres would.
 fn settled_solids(fill_top: f64) -> f64 {
     let text = format!(
         r#"
@@ -55,11 +58,15 @@ friction = 0.3
     let top = (0..p.len()).map(|i| p.pos[i].z).fold(0.0, f64::max);
     // Two diameters off the side walls and the floor, three below the surface.
     let (lo, hi) = ([0.012, 0.012, 0.012], [0.088, 0.088, top - 0.018]);
-    let inside = (0..p.len()).filter(|&i| {
-        let x = p.pos[i];
-        (0..3).all(|a| x[a] > lo[a] && x[a] < hi[a])
-    });
-    let solids: f64 = inside.map(|i| p.mass[i] / 1000.0).sum();
+    let solids: f64 = (0..p.len())
+        .map(|i| {
+            let (x, r) = (p.pos[i], p.radius[i]);
+            let share: f64 = (0..3)
+                .map(|a| segment_fraction(hi[a] - x[a], r) - segment_fraction(lo[a] - x[a], r))
+                .product();
+            share * p.mass[i] / 1000.0
+        })
+        .sum();
     solids / ((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]))
 }
 
