@@ -12,7 +12,14 @@
 //! grows), so repeated samples of "one step" are not identical work anyway, and the split of the
 //! coupled time is read from the coupler's own clocks over the same window.
 //!
-//! Sequence:
+//! With `RACEWAY_BENCH_CHECKPOINT=PATH`, the bench instead starts from the checkpoint of a coupled
+//! run (e.g. `runs/lab-d8mm/checkpoint.bin` of `raceway run examples/lab-d8mm.toml`): the run's
+//! own particles, gas and Δt, so the laboratory case itself is measured in the state it has
+//! reached (a packed bed at full blast, or a developed raceway). The DEM-only twin is the same
+//! particles with the gas forces set to zero. Each side then takes `RACEWAY_BENCH_STEPS` steps
+//! (default 800), in alternating chunks.
+//!
+//! Sequence (without a checkpoint):
 //! 1. two identical beds (the fill is seeded, the DEM deterministic): the lower 0.23 m filled
 //!    densely (solids fraction ≈ 0.59 of the region), falling into contact and coming to rest
 //!    under gravity for 0.1 s (DEM only, at t_c/12: coarse, but within the t_c/10 limit and
@@ -98,6 +105,14 @@ fn main() {
             .expect("thread pool");
     }
     let threads = rayon::current_num_threads();
+    if let Ok(path) = std::env::var("RACEWAY_BENCH_CHECKPOINT") {
+        let steps = std::env::var("RACEWAY_BENCH_STEPS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(800);
+        from_checkpoint(std::path::Path::new(&path), steps, threads);
+        return;
+    }
     let bed = parse_str("coupled-bench.toml", BED, &[]).unwrap_or_else(|e| panic!("{e}"));
     let with_gas = parse_str("coupled-bench.toml", &format!("{BED}{GAS}"), &[])
         .unwrap_or_else(|e| panic!("{e}"));
@@ -246,6 +261,86 @@ fn main() {
         "| warm-up (untimed): DEM steps, gas steps     | {warmup_steps}, {warm_gas} ({:.2} s, {:.0} sweeps per gas step, {warm_unconverged} unconverged) |",
         warmup_wall.as_secs_f64(),
         warm_sweeps as f64 / warm_gas.max(1) as f64
+    );
+}
+
+/// DEM-only against coupled from the state of a coupled run's checkpoint, `steps` each.
+fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
+    let ck = sim::checkpoint::read(path).unwrap_or_else(|e| panic!("{e}"));
+    let mut coupling = ck
+        .coupling
+        .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
+    let (config, dt) = (ck.run.config, ck.run.derived.dt);
+    let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
+    let mut sys: dem::System = dem::System::from_state(config, ck.system);
+    let n = sys.particles.len();
+    dem_sys.set_external_forces(&vec![glam::DVec3::ZERO; n]);
+    println!(
+        "coupled bench from {} at t = {:.4} s: {n} particles, {threads} threads, dt = {dt:.3e} s, \
+         {} gas cells",
+        path.display(),
+        sys.time(),
+        coupling.gas().grid().num_cells()
+    );
+    let before = coupling.timing();
+    let builds0 = [dem_sys.neighbour_builds(), sys.neighbour_builds()];
+    let (gas0, sweeps0) = coupling.gas_steps();
+    let mut dem = Timed::default();
+    let mut coupled = Timed::default();
+    for k in 0..CHUNKS {
+        let chunk = steps * (k + 1) / CHUNKS - steps * k / CHUNKS;
+        dem.time(chunk, || {
+            for _ in 0..chunk {
+                dem_sys.step(dt).expect("DEM-only step diverged");
+            }
+        });
+        coupled.time(chunk, || {
+            for _ in 0..chunk {
+                coupled_step(&mut coupling, &mut sys, dt);
+            }
+        });
+    }
+    let after = coupling.timing();
+    let (gas1, sweeps1) = coupling.gas_steps();
+    let coupling_s = (after[0] - before[0]).as_secs_f64();
+    let sola_s = (after[1] - before[1]).as_secs_f64();
+    let total_s = coupled.total.as_secs_f64();
+    let gas_steps = (gas1 - gas0).max(1);
+    let rate = |d: Duration| (n * steps) as f64 / d.as_secs_f64();
+    println!();
+    println!("| quantity | value |");
+    println!("|---|---|");
+    println!(
+        "| DEM-only, particle-steps/s | {:.3e} (chunks {}) |",
+        rate(dem.total),
+        dem.spread(n)
+    );
+    println!(
+        "| coupled, particle-steps/s | {:.3e} (chunks {}) |",
+        rate(coupled.total),
+        coupled.spread(n)
+    );
+    println!(
+        "| coupled / DEM-only | {:.3} |",
+        dem.total.as_secs_f64() / total_s
+    );
+    println!(
+        "| coupled: DEM, coupling, SOLA, s | {:.3}, {coupling_s:.3}, {sola_s:.3} |",
+        total_s - coupling_s - sola_s
+    );
+    println!(
+        "| simulated seconds per wall hour, coupled | {:.2} |",
+        steps as f64 * dt * 3600.0 / total_s
+    );
+    println!(
+        "| DEM steps per gas step; sweeps per gas step | {:.2}; {:.1} |",
+        steps as f64 / gas_steps as f64,
+        (sweeps1 - sweeps0) as f64 / gas_steps as f64
+    );
+    println!(
+        "| neighbour builds: DEM-only, coupled | {}, {} |",
+        dem_sys.neighbour_builds() - builds0[0],
+        sys.neighbour_builds() - builds0[1]
     );
 }
 
