@@ -152,9 +152,13 @@ impl NeighbourList {
         self.partner.len()
     }
 
-    /// Square of the largest displacement that keeps the list valid (half the skin).
-    pub fn trigger2(&self) -> f64 {
-        0.25 * self.skin * self.skin
+    /// Whether the list may miss a contact, given the sum of the two largest displacements since
+    /// it was built: a pair left out was at least a skin beyond touching, and closing that gap
+    /// takes a skin of combined displacement (the usual criterion, twice the largest displacement
+    /// against the skin, waits for no more than half as long when few particles move fast, as in
+    /// a jet). NaN counts as stale.
+    pub fn is_stale(&self, two_largest: f64) -> bool {
+        two_largest.is_nan() || two_largest > self.skin
     }
 
     pub fn pos_at_build(&self) -> &[DVec3] {
@@ -302,6 +306,16 @@ fn for_each_row<T: Send>(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// Stale once the two largest displacements add up past the skin (0.6 mm here); NaN is stale.
+    #[test]
+    fn stale_when_two_displacements_close_the_skin() {
+        let nl = NeighbourList::new(6e-4);
+        assert!(!nl.is_stale(0.0));
+        assert!(!nl.is_stale(6e-4));
+        assert!(nl.is_stale(6.000001e-4));
+        assert!(nl.is_stale(f64::NAN));
+    }
 
     fn brute(pos: &[DVec3], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
         let mut v = Vec::new();

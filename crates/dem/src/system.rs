@@ -281,6 +281,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         self.neighbours.builds()
     }
 
+    /// The Verlet half list, for diagnostics and checks.
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+
     pub fn pair_count(&self) -> usize {
         self.neighbours.pairs()
     }
@@ -313,16 +318,16 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
 
     /// Advances one velocity-Verlet step of `dt`.
     ///
-    /// Order: half kick and drift; rebuild the neighbour list if a particle moved half the skin
-    /// (and remove particles that left through open faces); pair forces; per-particle gather with
-    /// walls and gravity; second half kick.
+    /// Order: half kick and drift; rebuild the neighbour list once the two largest displacements
+    /// add up to the skin (and remove particles that left through open faces); pair forces;
+    /// per-particle gather with walls and gravity; second half kick.
     pub fn step(&mut self, dt: f64) -> Result<(), Divergence> {
         if !self.config.frozen {
-            let (max_disp2, outside, max_speed2) = self.kick_drift(dt);
+            let (disp2, outside, max_speed2) = self.kick_drift(dt);
             if outside && self.check_faces()? {
                 self.remove_escaped();
             }
-            if max_disp2 > self.neighbours.trigger2() {
+            if self.neighbours.is_stale(disp2[0].sqrt() + disp2[1].sqrt()) {
                 self.rebuild(false);
             }
             self.evaluate_forces(dt, 0.5 * dt, 0.5 * dt, max_speed2.sqrt())?;
@@ -332,12 +337,13 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         Ok(())
     }
 
-    /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the largest squared displacement since the
-    /// last neighbour build, and whether any centre is outside the box (or not finite).
+    /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the two largest squared displacements since
+    /// the last neighbour build (largest first), and whether any centre is outside the box (or not
+    /// finite).
     ///
     /// Also returns the largest speed predicted to the end of the step (with last step's force),
     /// which bounds how close two particles must be for their dashpot to act this step.
-    fn kick_drift(&mut self, dt: f64) -> (f64, bool, f64) {
+    fn kick_drift(&mut self, dt: f64) -> ([f64; 2], bool, f64) {
         let h = 0.5 * dt;
         let (lo, hi) = (self.config.domain_min, self.config.domain_max);
         let p = &mut self.particles;
@@ -359,7 +365,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             .into_par_iter()
             .enumerate()
             .map(|(c, (xs, vs, ws, works))| {
-                let mut acc = (0.0f64, false, 0.0f64);
+                let mut acc = ([0.0f64; 2], false, 0.0f64);
                 for k in 0..xs.len() {
                     let i = c * CHUNK + k;
                     let (x, v, w) = (&mut xs[k], &mut vs[k], &mut ws[k]);
@@ -375,7 +381,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     let inside = x.cmpge(lo).all() && x.cmple(hi).all();
                     let speed2 = (*v + h * im * force[i]).length_squared();
                     acc = (
-                        acc.0.max(x.distance_squared(built[i])),
+                        top_two(acc.0, [x.distance_squared(built[i]), 0.0]),
                         acc.1 || !inside,
                         acc.2.max(speed2),
                     );
@@ -383,8 +389,8 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                 acc
             })
             .reduce(
-                || (0.0, false, 0.0),
-                |a, b| (a.0.max(b.0), a.1 || b.1, a.2.max(b.2)),
+                || ([0.0; 2], false, 0.0),
+                |a, b| (top_two(a.0, b.0), a.1 || b.1, a.2.max(b.2)),
             )
     }
 
@@ -756,6 +762,18 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         }
         Ok(())
     }
+}
+
+/// The two largest of four values, each pair given largest first; NaN counts as largest, so a
+/// particle that is no longer finite forces a rebuild (and the divergence check that follows).
+/// Max and min commute, so any order of merging gives the same result.
+#[inline]
+fn top_two(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let big = |x: f64, y: f64| if x.is_nan() || x > y { x } else { y };
+    let small = |x: f64, y: f64| if x.is_nan() || x > y { y } else { x };
+    let first = big(a[0], b[0]);
+    let second = big(small(a[0], b[0]), big(a[1], b[1]));
+    [first, second]
 }
 
 /// Forces of one particle pair (paper eqs. 8–13), i < j, n from i to j.

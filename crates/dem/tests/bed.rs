@@ -103,3 +103,67 @@ fn restored_state_continues_bit_for_bit() {
     assert!(straight.pair_count() > 0);
     assert_eq!(bits(&straight), bits(&resumed));
 }
+
+/// The Verlet list is rebuilt before it can miss a contact (`NeighbourList::is_stale`: the two
+/// largest displacements together reach the skin), also when a few particles move much faster
+/// than the rest, as in a jet: after every step, every touching pair found by brute force is in
+/// the list.
+#[test]
+fn the_verlet_list_never_misses_a_contact() {
+    let s = 1.1 * D;
+    let (nx, nz) = (8, 6);
+    let mut ps = Vec::new();
+    for k in 0..nz {
+        for j in 0..nx {
+            for i in 0..nx {
+                let pos = glam::DVec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * s;
+                // A few fast particles among slow ones, each on its own heading.
+                let id = ps.len();
+                let vel = if id % 97 == 0 {
+                    glam::DVec3::new(3.0, -2.0, 1.5) * (1.0 + id as f64 / 400.0)
+                } else {
+                    glam::DVec3::new(0.01, -0.02, 0.0)
+                };
+                ps.push(particle(id as u64, pos, vel, glam::DVec3::ZERO));
+            }
+        }
+    }
+    let l = nx as f64 * s;
+    let cfg = dem::Config {
+        domain_min: glam::DVec3::ZERO,
+        domain_max: glam::DVec3::new(l, l, nz as f64 * s + 0.02),
+        walls: [true; 6],
+        gravity: glam::DVec3::new(0.0, 0.0, -9.81),
+        particle_contact: params(1.6e4, 0.9, 0.3),
+        wall_contact: [params(1.6e4, 0.9, 0.3); 6],
+        max_overlap: 0.25,
+        skin: 0.1 * D,
+        frozen: false,
+    };
+    let mut sys: dem::System = dem::System::new(cfg, ps).expect("initial state");
+    let mut contacts_seen = 0usize;
+    for step in 0..2000 {
+        sys.step(1e-5).unwrap();
+        let (p, nl) = (&sys.particles, sys.neighbours());
+        for i in 0..p.len() {
+            let row = &nl.partner[nl.offsets[i] as usize..nl.offsets[i + 1] as usize];
+            for j in i + 1..p.len() {
+                let reach = p.radius[i] + p.radius[j];
+                if p.pos[i].distance_squared(p.pos[j]) < reach * reach {
+                    contacts_seen += 1;
+                    assert!(
+                        row.contains(&(j as u32)),
+                        "step {step}: touching pair ({i}, {j}) is not in the list"
+                    );
+                }
+            }
+        }
+    }
+    // The check saw real collisions, and the list was rebuilt along the way.
+    assert!(contacts_seen > 10_000, "{contacts_seen} contacts");
+    assert!(
+        sys.neighbour_builds() > 20,
+        "{} builds",
+        sys.neighbour_builds()
+    );
+}
