@@ -130,6 +130,9 @@ pub struct NeighbourList {
     old_offsets: Vec<u32>,
     old_partner: Vec<u32>,
     old_history: Vec<DVec3>,
+    /// Scratch of the reverse index: the next free place per particle.
+    #[serde(skip)]
+    rev_fill: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -262,10 +265,12 @@ impl NeighbourList {
         }
         self.rev_pairs.clear();
         self.rev_pairs.resize(total, 0);
-        let mut fill: Vec<u32> = self.rev_offsets[..n].to_vec();
+        self.rev_fill.clear();
+        self.rev_fill.extend_from_slice(&self.rev_offsets[..n]);
         for (p, &j) in self.partner.iter().enumerate() {
-            self.rev_pairs[fill[j as usize] as usize] = p as u32;
-            fill[j as usize] += 1;
+            let slot = &mut self.rev_fill[j as usize];
+            self.rev_pairs[*slot as usize] = p as u32;
+            *slot += 1;
         }
 
         self.pos_at_build.clear();
