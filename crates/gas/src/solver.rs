@@ -146,6 +146,12 @@ struct Work {
     deps: CellField,
     /// δp of the colour being swept, kept for the w pass.
     dp: CellField,
+    /// Per boundary face: the jet momentum or inflow of each face cell, and the tuyere's velocity
+    /// corrections. Refilled where used, so not part of a checkpoint.
+    #[serde(skip)]
+    face_values: Vec<f64>,
+    #[serde(skip)]
+    corrections: Vec<(usize, f64)>,
 }
 
 /// The gas solver: grid, properties, boundary conditions and state (p at cell centres, the
@@ -698,6 +704,8 @@ impl GasSolver {
             inv: CellField::zeros(&grid),
             deps: CellField::zeros(&grid),
             dp: CellField::zeros(&grid),
+            face_values: Vec::new(),
+            corrections: Vec::new(),
         };
         Ok(GasSolver {
             p: CellField::zeros(&grid),
@@ -968,7 +976,9 @@ impl GasSolver {
         for face in BoxFace::ALL {
             let a = face.axis();
             let (b, c) = other_axes(a);
-            let mut jet = vec![0.0; n[b] * n[c]];
+            let mut jet = std::mem::take(&mut self.w.face_values);
+            jet.clear();
+            jet.resize(n[b] * n[c], 0.0);
             let mut any = false;
             for ty in self.tuyeres.iter().filter(|t| t.face == face) {
                 let s = ty.ramp.factor(t_new);
@@ -980,9 +990,11 @@ impl GasSolver {
                 }
             }
             if !any {
+                self.w.face_values = jet;
                 continue;
             }
-            let mut corr = Vec::new();
+            let mut corr = std::mem::take(&mut self.w.corrections);
+            corr.clear();
             {
                 let pred = self.predictor(a, dt, drag_k, solid_vel);
                 for jc in 0..n[c] {
@@ -1009,9 +1021,11 @@ impl GasSolver {
                 }
             }
             let u = self.vel.raw_mut(a);
-            for (i, du) in corr {
+            for &(i, du) in &corr {
                 u.data[i] += du;
             }
+            self.w.face_values = jet;
+            self.w.corrections = corr;
         }
     }
 
@@ -1022,11 +1036,18 @@ impl GasSolver {
         for face in BoxFace::ALL {
             let a = face.axis();
             let (b, c) = other_axes(a);
-            let q: Vec<f64> = match &self.bcs.faces[face.index()] {
-                FaceBc::Outlet { .. } => continue,
-                FaceBc::Inlet { velocity, ramp } => vec![velocity * ramp.factor(t); n[b] * n[c]],
+            let mut q = std::mem::take(&mut self.w.face_values);
+            q.clear();
+            match &self.bcs.faces[face.index()] {
+                FaceBc::Outlet { .. } => {
+                    self.w.face_values = q;
+                    continue;
+                }
+                FaceBc::Inlet { velocity, ramp } => {
+                    q.resize(n[b] * n[c], velocity * ramp.factor(t))
+                }
                 FaceBc::Wall => {
-                    let mut q = vec![0.0; n[b] * n[c]];
+                    q.resize(n[b] * n[c], 0.0);
                     for ty in self.tuyeres.iter().filter(|t| t.face == face) {
                         let s = ty.ramp.factor(t);
                         let per_area = ty.flow.actual_volume_flow * s / self.grid.face_area(a);
@@ -1034,9 +1055,8 @@ impl GasSolver {
                             q[jb + n[b] * jc] += per_area * share;
                         }
                     }
-                    q
                 }
-            };
+            }
             let sign = face.inward_sign();
             let pa = if face.is_max() { n[a] + 1 } else { 1 };
             let efn = self.w.efn.raw(a);
@@ -1051,6 +1071,7 @@ impl GasSolver {
                     u.data[i] = sign * q[jb + n[b] * jc] / efn.data[i];
                 }
             }
+            self.w.face_values = q;
         }
     }
 
