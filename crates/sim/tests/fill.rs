@@ -46,18 +46,29 @@ friction = 0.3
         step(&mut m);
     }
     let p = &m.system.particles;
-    let ke: f64 = (0..p.len())
-        .map(|i| 0.5 * p.mass[i] * p.vel[i].length_squared())
-        .sum();
-    // Settled: the rms speed is below 5% of the speed a fall of one diameter gives.
-    let mass: f64 = p.mass.iter().sum();
-    assert!(
-        ke < 0.5 * mass * 0.05f64.powi(2) * 2.0 * G * 0.006,
-        "the bed has not settled: KE {ke} J"
-    );
-    let top = (0..p.len()).map(|i| p.pos[i].z).fold(0.0, f64::max);
+    // The surface: the 99th percentile of the centres' heights, so that a sphere still bouncing
+    // on top does not lift the box into the voids above the bed.
+    let mut z: Vec<f64> = p.pos.iter().map(|x| x.z).collect();
+    z.sort_by(f64::total_cmp);
+    let top = z[z.len() * 99 / 100];
     // Two diameters off the side walls and the floor, three below the surface.
     let (lo, hi) = ([0.012, 0.012, 0.012], [0.088, 0.088, top - 0.018]);
+    // Settled where it is measured: the rms speed of the spheres centred in the box is below 5%
+    // of the speed a fall of one diameter gives. (With e = 0.9 a few spheres on the free surface
+    // go on bouncing long after the bed below them has come to rest.)
+    let inside: Vec<usize> = (0..p.len())
+        .filter(|&i| (0..3).all(|a| p.pos[i][a] > lo[a] && p.pos[i][a] < hi[a]))
+        .collect();
+    let ms: f64 = inside
+        .iter()
+        .map(|&i| p.vel[i].length_squared())
+        .sum::<f64>()
+        / inside.len() as f64;
+    assert!(
+        ms.sqrt() < 0.05 * (2.0 * G * 0.006f64).sqrt(),
+        "the bed has not settled: rms speed {} m/s in the measured box",
+        ms.sqrt()
+    );
     let solids: f64 = (0..p.len())
         .map(|i| {
             let (x, r) = (p.pos[i], p.radius[i]);
