@@ -169,21 +169,7 @@ fn main() {
     let builds0 = [dem_sys.neighbour_builds(), sys.neighbour_builds()];
     let (gas0, sweeps0) = coupling.gas_steps();
     let unconverged0 = coupling.unconverged_steps();
-    let mut dem = Timed::default();
-    let mut coupled = Timed::default();
-    for k in 0..CHUNKS {
-        let steps = STEPS * (k + 1) / CHUNKS - STEPS * k / CHUNKS;
-        dem.time(steps, || {
-            for _ in 0..steps {
-                dem_sys.step(dt).expect("DEM-only step diverged");
-            }
-        });
-        coupled.time(steps, || {
-            for _ in 0..steps {
-                coupled_step(&mut coupling, &mut sys, dt);
-            }
-        });
-    }
+    let (dem, coupled) = alternate(&mut dem_sys, &mut sys, &mut coupling, dt, STEPS);
     let after = coupling.timing();
     let builds = [
         dem_sys.neighbour_builds() - builds0[0],
@@ -285,21 +271,7 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
     let before = coupling.timing();
     let builds0 = [dem_sys.neighbour_builds(), sys.neighbour_builds()];
     let (gas0, sweeps0) = coupling.gas_steps();
-    let mut dem = Timed::default();
-    let mut coupled = Timed::default();
-    for k in 0..CHUNKS {
-        let chunk = steps * (k + 1) / CHUNKS - steps * k / CHUNKS;
-        dem.time(chunk, || {
-            for _ in 0..chunk {
-                dem_sys.step(dt).expect("DEM-only step diverged");
-            }
-        });
-        coupled.time(chunk, || {
-            for _ in 0..chunk {
-                coupled_step(&mut coupling, &mut sys, dt);
-            }
-        });
-    }
+    let (dem, coupled) = alternate(&mut dem_sys, &mut sys, &mut coupling, dt, steps);
     let after = coupling.timing();
     let (gas1, sweeps1) = coupling.gas_steps();
     let coupling_s = (after[0] - before[0]).as_secs_f64();
@@ -342,6 +314,33 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
         dem_sys.neighbour_builds() - builds0[0],
         sys.neighbour_builds() - builds0[1]
     );
+}
+
+/// `steps` DEM-only steps and as many coupled ones, in [`CHUNKS`] alternating chunks, so that a
+/// drift in the machine's load hits both alike.
+fn alternate(
+    dem_sys: &mut dem::System,
+    sys: &mut dem::System,
+    coupling: &mut Coupling,
+    dt: f64,
+    steps: usize,
+) -> (Timed, Timed) {
+    let mut dem = Timed::default();
+    let mut coupled = Timed::default();
+    for k in 0..CHUNKS {
+        let chunk = steps * (k + 1) / CHUNKS - steps * k / CHUNKS;
+        dem.time(chunk, || {
+            for _ in 0..chunk {
+                dem_sys.step(dt).expect("DEM-only step diverged");
+            }
+        });
+        coupled.time(chunk, || {
+            for _ in 0..chunk {
+                coupled_step(coupling, sys, dt);
+            }
+        });
+    }
+    (dem, coupled)
 }
 
 /// One coupled DEM step, as `raceway run` takes it.
