@@ -11,6 +11,10 @@ use rayon::prelude::*;
 
 /// Rows smaller than this are filled sequentially inside one rayon task.
 const ROWS_PER_TASK: usize = 512;
+/// Partners a row may have for a single search pass; monodisperse beds have at most about 8
+/// within the skin (half of the 12 touching neighbours of close packing, plus a few), and a longer
+/// row is searched a second time.
+const ROW_CAPACITY: usize = 24;
 
 /// A uniform grid of cells, each at least one interaction range wide.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
@@ -133,6 +137,9 @@ pub struct NeighbourList {
     /// Scratch of the reverse index: the next free place per particle.
     #[serde(skip)]
     rev_fill: Vec<u32>,
+    /// Scratch of the search: [`ROW_CAPACITY`] places per row.
+    #[serde(skip)]
+    row_scratch: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -145,6 +152,11 @@ impl NeighbourList {
 
     pub fn skin(&self) -> f64 {
         self.skin
+    }
+
+    /// Changes the skin; the list is stale until the next [`NeighbourList::build`].
+    pub fn set_skin(&mut self, skin: f64) {
+        self.skin = skin;
     }
 
     pub fn builds(&self) -> u64 {
@@ -185,26 +197,43 @@ impl NeighbourList {
             pos[i].distance_squared(pos[j]) < r * r
         };
 
-        // Pass 1: count each row.
+        // Pass 1: search each row once, into a scratch of ROW_CAPACITY places per row, sorted.
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
+        self.row_scratch.resize(n * ROW_CAPACITY, 0);
         self.offsets[1..]
             .par_iter_mut()
+            .zip(self.row_scratch.par_chunks_mut(ROW_CAPACITY))
             .enumerate()
-            .for_each(|(i, count)| {
-                let mut c = 0u32;
-                grid.for_each_near(pos[i], |j| c += (j > i && within(i, j)) as u32);
-                *count = c;
+            .with_min_len(64)
+            .for_each(|(i, (count, row))| {
+                let mut c = 0;
+                grid.for_each_near(pos[i], |j| {
+                    if j > i && within(i, j) {
+                        if c < ROW_CAPACITY {
+                            row[c] = j as u32;
+                        }
+                        c += 1;
+                    }
+                });
+                row[..c.min(ROW_CAPACITY)].sort_unstable();
+                *count = c as u32;
             });
         for i in 0..n {
             self.offsets[i + 1] += self.offsets[i];
         }
 
-        // Pass 2: fill and sort each row; rows are disjoint, so they fill in parallel.
+        // Pass 2: copy the rows into place (rows are disjoint, so in parallel); a row too long for
+        // the scratch (a large sphere among small ones) is searched again.
         let total = self.offsets[n] as usize;
         self.partner.clear();
         self.partner.resize(total, 0);
+        let scratch = &self.row_scratch;
         for_each_row(&mut self.partner, &self.offsets, 0, &|i, row| {
+            if row.len() <= ROW_CAPACITY {
+                row.copy_from_slice(&scratch[i * ROW_CAPACITY..i * ROW_CAPACITY + row.len()]);
+                return;
+            }
             let mut k = 0;
             grid.for_each_near(pos[i], |j| {
                 if j > i && within(i, j) {
@@ -343,6 +372,33 @@ mod tests {
             }
         }
         v
+    }
+
+    /// A large sphere (slot 0) among 200 small ones has more partners than a row's scratch holds
+    /// (its row is searched a second time); the list is still exactly the O(N²) one.
+    #[test]
+    fn a_row_longer_than_the_scratch_is_searched_again() {
+        let mut pos = vec![DVec3::splat(0.05)];
+        let mut radius = vec![0.02];
+        for k in 0..200u32 {
+            // A golden-angle spiral on the big sphere's surface, just touching it.
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / 200.0;
+            let phi = 2.399_963 * k as f64;
+            let rho = (1.0 - z * z).sqrt();
+            let dir = DVec3::new(rho * phi.cos(), rho * phi.sin(), z);
+            pos.push(DVec3::splat(0.05) + 0.0209 * dir);
+            radius.push(0.001);
+        }
+        let mut nl = NeighbourList::new(1e-4);
+        nl.grid
+            .bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 0.021 + 1e-4 + 0.001);
+        nl.build(&pos, &radius, None);
+        assert!(
+            nl.offsets[1] as usize > ROW_CAPACITY,
+            "row 0 has {}",
+            nl.offsets[1]
+        );
+        assert_eq!(listed(&nl), brute(&pos, &radius, 1e-4));
     }
 
     proptest! {

@@ -221,9 +221,14 @@ impl SystemState {
 
 impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
     /// The model `config` in the state of a checkpoint ([`System::state`]).
+    ///
+    /// If `config.skin` differs from the skin the state's neighbour list was built with, the list
+    /// is rebuilt with the new skin; the springs of every pair in contact carry over, since
+    /// contacts lie within any skin.
     pub fn from_state(config: Config, state: SystemState) -> Self {
         let pairs = vec![PairOut::default(); state.neighbours.pairs()];
-        Self {
+        let reskin = config.skin != state.neighbours.skin();
+        let mut sys = Self {
             pair_law: (
                 N::from_params(&config.particle_contact),
                 T::from_params(&config.particle_contact),
@@ -245,7 +250,15 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             added_mass: state.added_mass,
             has_external: state.has_external,
             lost: state.lost,
+        };
+        if reskin {
+            sys.neighbours.set_skin(sys.config.skin);
+            sys.bin();
+            sys.neighbours
+                .build(&sys.particles.pos, &sys.particles.radius, None);
+            sys.pairs.resize(sys.neighbours.pairs(), PairOut::default());
         }
+        sys
     }
 }
 

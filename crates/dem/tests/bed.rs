@@ -104,6 +104,27 @@ fn restored_state_continues_bit_for_bit() {
     assert_eq!(bits(&straight), bits(&resumed));
 }
 
+/// A state restored with another Verlet skin (`System::from_state`) gets a list built with that
+/// skin, and keeps every contact and its tangential spring: the stored elastic energy, springs
+/// included, is unchanged to the bit.
+#[test]
+fn restored_state_may_take_another_skin() {
+    let mut sys = lattice_bed(12, 8, 7);
+    for _ in 0..1500 {
+        sys.step(1e-5).unwrap();
+    }
+    let mut config = sys.config().clone();
+    config.skin *= 2.5;
+    let wider: dem::System = dem::System::from_state(config.clone(), sys.state());
+    assert_eq!(wider.neighbours().skin(), config.skin);
+    assert!(wider.pair_count() > sys.pair_count());
+    assert!(sys.energy().elastic > 0.0);
+    assert_eq!(
+        sys.energy().elastic.to_bits(),
+        wider.energy().elastic.to_bits()
+    );
+}
+
 /// The Verlet list is rebuilt before it can miss a contact (`NeighbourList::is_stale`: the two
 /// largest displacements together reach the skin), also when a few particles move much faster
 /// than the rest, as in a jet: after every step, every touching pair found by brute force is in

@@ -17,7 +17,8 @@
 //! own particles, gas and Δt, so the laboratory case itself is measured in the state it has
 //! reached (a packed bed at full blast, or a developed raceway). The DEM-only twin is the same
 //! particles with the gas forces set to zero. Each side then takes `RACEWAY_BENCH_STEPS` steps
-//! (default 800), in alternating chunks.
+//! (default 800), in alternating chunks. `RACEWAY_SKIN=F` rebuilds both neighbour lists with a
+//! Verlet skin of F diameters (the run's is 0.1), to weigh rebuilds against longer lists.
 //!
 //! Sequence (without a checkpoint):
 //! 1. two identical beds (the fill is seeded, the DEM deterministic): the lower 0.23 m filled
@@ -256,7 +257,13 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
     let mut coupling = ck
         .coupling
         .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
-    let (config, dt) = (ck.run.config, ck.run.derived.dt);
+    let (mut config, dt) = (ck.run.config, ck.run.derived.dt);
+    if let Some(f) = std::env::var("RACEWAY_SKIN")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+    {
+        config.skin = f * 2.0 * ck.system.particles().max_radius();
+    }
     let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
     let mut sys: dem::System = dem::System::from_state(config, ck.system);
     let n = sys.particles.len();
