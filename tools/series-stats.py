@@ -5,8 +5,9 @@
 
 Prints, over the window: the mean, standard deviation and dominant periods (the three largest
 peaks of the discrete Fourier spectrum of the de-meaned signal) of the tap pressure; the mean and
-spread of the kinetic energy and of the raceway's depth, height and volume; how often the
-raceway was closed (depth zero); the depth from Nomura's correlation D_R/D_T = 0.315 RF^0.587
+spread of the kinetic energy and of the raceway's depth, height and volume; the correlation of
+the tap pressure with the kinetic energy over 20 ms means (the paper's long-term fluctuations);
+how often the burden descent stopped and how often the raceway was closed (depth zero); the depth from Nomura's correlation D_R/D_T = 0.315 RF^0.587
 when --tuyere and --rf are given. Standard library only, so it runs on a clean machine; until
 `raceway analyze` exists this is the analysis of record.
 """
@@ -44,6 +45,21 @@ def spectrum_peaks(t, x, count=3, shortest=0.01):
     return [(period, p / total) for period, p in peaks[:count]]
 
 
+def moving_mean(x, width):
+    """Centred moving mean over `width` samples (shorter at the ends)."""
+    h = width // 2
+    return [statistics.fmean(x[max(0, i - h) : i + h + 1]) for i in range(len(x))]
+
+
+def correlation(x, y):
+    """Pearson's r of two equally long series (0 when one of them is constant)."""
+    mx, my = statistics.fmean(x), statistics.fmean(y)
+    sxy = sum((a - mx) * (b - my) for a, b in zip(x, y))
+    sxx = sum((a - mx) ** 2 for a in x)
+    syy = sum((b - my) ** 2 for b in y)
+    return sxy / math.sqrt(sxx * syy) if sxx > 0 and syy > 0 else 0.0
+
+
 def describe(name, values, unit):
     mean = statistics.fmean(values)
     sd = statistics.pstdev(values)
@@ -77,12 +93,27 @@ def main():
             + ", ".join(f"{p:.3f} s ({share:.0%} of the power)" for p, share in peaks)
         )
     describe("kinetic_energy", col("kinetic_energy"), "J")
+    # The paper's long-term fluctuations (its Figs. 7 and 9): tap pressure against kinetic energy,
+    # both averaged over 20 ms so that the short-term part drops out.
+    width = max(1, round(0.02 / ((t[-1] - t[0]) / (len(t) - 1))))
+    taps = [k for k in rows[0] if k.startswith("pressure_")]
+    if taps:
+        r = correlation(moving_mean(col(taps[0]), width), moving_mean(col("kinetic_energy"), width))
+        print(f"{taps[0]} against kinetic_energy, 20 ms means: r = {r:+.2f}")
     if "raceway_depth" in rows[0]:
         depth = col("raceway_depth")
         describe("raceway_depth", depth, "m")
         describe("raceway_height", col("raceway_height"), "m")
         describe("raceway_volume", col("raceway_volume"), "m^3")
         describe("burden_descent", col("burden_descent"), "m/s")
+        descent = moving_mean(col("burden_descent"), width)
+        mean_descent = statistics.fmean(descent)
+        if mean_descent > 0.0:
+            stopped = sum(1 for v in descent if v < 0.1 * mean_descent) / len(descent)
+            print(
+                f"burden descent   stopped (20 ms mean below 10% of its mean) {stopped:.1%} "
+                "of the rows"
+            )
         closed = sum(1 for d in depth if d <= 0.0) / len(depth)
         print(f"raceway closed   {closed:.1%} of the rows")
         peaks = spectrum_peaks(t, depth)
