@@ -4,9 +4,10 @@
     python3 tools/series-stats.py runs/lab-d8mm [--from 1.0] [--to T] [--tuyere 0.008 --rf 1650]
 
 Prints, over the window: the mean, standard deviation and dominant periods (the three largest
-peaks of the discrete Fourier spectrum of the de-meaned signal) of the tap pressure; the mean and
+peaks of the discrete Fourier spectrum of the detrended signal) of the tap pressure; the mean and
 spread of the kinetic energy and of the raceway's depth, height and volume; the correlation of
-the tap pressure with the kinetic energy over 20 ms means (the paper's long-term fluctuations);
+the tap pressure with the kinetic energy over 20 ms means, less their linear trends (the paper's
+long-term fluctuations);
 how often the burden descent stopped and how often the raceway was closed (depth zero); the depth from Nomura's correlation D_R/D_T = 0.315 RF^0.587
 when --tuyere and --rf are given. Standard library only, so it runs on a clean machine; until
 `raceway analyze` exists this is the analysis of record.
@@ -21,11 +22,11 @@ import statistics
 
 
 def spectrum_peaks(t, x, count=3, shortest=0.01):
-    """Periods (s) of the `count` largest local maxima of |DFT| of x sampled at times t."""
+    """Periods (s) of the `count` largest local maxima of |DFT| of x sampled at times t, its
+    linear trend removed."""
     n = len(x)
     dt = (t[-1] - t[0]) / (n - 1)
-    mean = sum(x) / n
-    y = [v - mean for v in x]
+    y = detrend(t, x)
     power = []
     for k in range(1, n // 2):
         period = n * dt / k
@@ -49,6 +50,14 @@ def moving_mean(x, width):
     """Centred moving mean over `width` samples (shorter at the ends)."""
     h = width // 2
     return [statistics.fmean(x[max(0, i - h) : i + h + 1]) for i in range(len(x))]
+
+
+def detrend(t, x):
+    """x less its least-squares line in t, so that a slow drift does not pass for a fluctuation."""
+    mt, mx = statistics.fmean(t), statistics.fmean(x)
+    stt = sum((a - mt) ** 2 for a in t)
+    slope = sum((a - mt) * (b - mx) for a, b in zip(t, x)) / stt if stt > 0 else 0.0
+    return [b - mx - slope * (a - mt) for a, b in zip(t, x)]
 
 
 def correlation(x, y):
@@ -98,8 +107,11 @@ def main():
     width = max(1, round(0.02 / ((t[-1] - t[0]) / (len(t) - 1))))
     taps = [k for k in rows[0] if k.startswith("pressure_")]
     if taps:
-        r = correlation(moving_mean(col(taps[0]), width), moving_mean(col("kinetic_energy"), width))
-        print(f"{taps[0]} against kinetic_energy, 20 ms means: r = {r:+.2f}")
+        r = correlation(
+            detrend(t, moving_mean(col(taps[0]), width)),
+            detrend(t, moving_mean(col("kinetic_energy"), width)),
+        )
+        print(f"{taps[0]} against kinetic_energy, 20 ms means, detrended: r = {r:+.2f}")
     if "raceway_depth" in rows[0]:
         depth = col("raceway_depth")
         describe("raceway_depth", depth, "m")
