@@ -142,9 +142,11 @@
 //!
 //! # Time step
 //!
-//! [`GasSolver::max_stable_dt`] returns C·min_a Δx_a/max|u_a| with C = min(courant, α) (default
-//! 0.3; Hirt et al.: the donor-cell scheme needs |u|Δt/Δx < α), over all faces, inlet and tuyere
-//! faces taken at full blast. Drag is semi-implicit and adds no limit. The caller picks the step.
+//! [`GasSolver::max_stable_dt`] returns C / max_c Σ_a s_a,c/Δx_a, s_a,c being the larger |u_a|
+//! of cell c's two a-faces (inlet and tuyere faces taken at full blast), with C = min(courant, α)
+//! (default 0.9). That is the donor-cell stability bound Σ_a |u_a|Δt/Δx_a ≤ 1 cell by cell
+//! (Hirt et al. state |u|Δt/Δx < α per axis). Drag is semi-implicit and adds no limit. The caller
+//! picks the step.
 //!
 //! # Reading the field
 //!

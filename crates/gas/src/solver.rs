@@ -65,7 +65,7 @@ impl Default for SolaParams {
             omega: 1.7,
             tolerance: 1e-4,
             max_iterations: 20_000,
-            courant: 0.3,
+            courant: 0.9,
             reference_velocity: 0.0,
             parallel_min_cells: 10_000,
         }
@@ -735,6 +735,14 @@ impl GasSolver {
     /// The numerical parameters.
     pub fn params(&self) -> &SolaParams {
         &self.params
+    }
+
+    /// Replaces the numerical parameters, e.g. of a solver read from a checkpoint that another
+    /// binary wrote. Invalid parameters are refused and the old ones kept.
+    pub fn set_params(&mut self, params: SolaParams) -> Result<(), GasError> {
+        params.validate()?;
+        self.params = params;
+        Ok(())
     }
 
     /// The boundary conditions.

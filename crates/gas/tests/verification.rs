@@ -496,3 +496,120 @@ fn impossible_continuity_is_reported() {
     assert!(!r.converged);
     assert_eq!(r.iterations, 50);
 }
+
+/// The gas step is the donor-cell bound C / max_c Σ_a s_a/Δx_a (hand values): 2 × 1 × 2 cells of
+/// 0.1 × 0.2 × 0.4 m, u = −3 m/s on the middle x-face of the lower row, w = 2 m/s between the
+/// left cells, an inlet of 1 m/s superficial at z- that has not started yet and a left bottom cell
+/// of ε = 0.5. That cell sums 3/0.1 + max(1/0.5, 2)/0.4 = 35 1/s; its neighbour
+/// 3/0.1 + 1/0.4 = 32.5; the upper left cell 2/0.4 = 5.
+#[test]
+fn courant_limit_sums_the_axes_of_each_cell() {
+    let grid = Grid::new([2, 1, 2], [0.0; 3], [0.2, 0.2, 0.8]).unwrap();
+    let later = Ramp {
+        start: 1.0,
+        duration: 1.0,
+    };
+    let bcs = BoundaryConditions::walls()
+        .with_face(
+            BoxFace::ZMin,
+            FaceBc::Inlet {
+                velocity: 1.0,
+                ramp: later,
+            },
+        )
+        .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
+    let mut vel = FaceFields::zeros(&grid);
+    vel.x.set(1, 0, 0, -3.0);
+    vel.z.set(0, 0, 1, 2.0);
+    let eps = CellField::from_fn(&grid, |i, _, k| if i + k == 0 { 0.5 } else { 1.0 });
+    for (courant, alpha, c) in [(0.9, 1.0, 0.9), (0.9, 0.5, 0.5), (0.3, 1.0, 0.3)] {
+        let params = SolaParams {
+            courant,
+            alpha,
+            ..SolaParams::default()
+        };
+        let mut s = GasSolver::with_params(grid.clone(), AIR, bcs.clone(), params).unwrap();
+        s.set_state(&CellField::zeros(&grid), &vel).unwrap();
+        let dt = s.max_stable_dt(&eps);
+        assert!(rel(dt, c / 35.0) < 1e-14, "C = {c}: dt = {dt}");
+    }
+    let still = GasSolver::with_params(grid.clone(), AIR, BoundaryConditions::walls(), tight());
+    assert_eq!(still.unwrap().max_stable_dt(&eps), f64::INFINITY);
+}
+
+/// The laboratory jet (an 8 mm tuyere blowing 1.33e-2 Nm³/s into a 0.5 × 0.05 × 0.9 m slot of
+/// 10 mm cells) through a frozen bed of ε = 0.4 with an open cavity in front of the tuyere,
+/// Ergun/Wen–Yu drag at D_p = 3 mm, until the flow has settled (0.02 to 0.035 s).
+///
+/// Returns the time-mean and standard deviation of the pressure in front of the tuyere over
+/// the last 0.015 s and the mean pressure sweeps per step.
+fn cavity_jet(courant: f64, overshoot: f64) -> (f64, f64, f64) {
+    let n = [50, 5, 90];
+    let params = SolaParams {
+        courant,
+        ..SolaParams::default()
+    };
+    let mut s = tuyere_box(n, [0.5, 0.05, 0.9], 0.008, [0.025, 0.105], params);
+    let g = s.grid().clone();
+    let open = |i: usize, k: usize| {
+        let (x, z) = ((i as f64 + 0.5) * 0.01, (k as f64 + 0.5) * 0.01);
+        z > 0.45 || (x < 0.1 && (z - 0.105).abs() < 0.05)
+    };
+    let eps = CellField::from_fn(&g, |i, _, k| if open(i, k) { 1.0 } else { 0.4 });
+    // Drag on a face from the mean ε of the two cells beside it (the one cell at a boundary).
+    let face_k = |a: usize, c: [usize; 3], u: f64| {
+        let mut lo = c;
+        lo[a] = lo[a].saturating_sub(1);
+        let hi: [usize; 3] = std::array::from_fn(|b| c[b].min(n[b] - 1));
+        let e = 0.5 * (eps.get(lo[0], lo[1], lo[2]) + eps.get(hi[0], hi[1], hi[2]));
+        if e == 1.0 {
+            0.0
+        } else {
+            drag::fp(e, drag::reynolds(e, u, &AIR, 0.003), &AIR, 0.003)
+        }
+    };
+    let zero = FaceFields::zeros(&g);
+    let mut k = FaceFields::zeros(&g);
+    let (mut t, mut sum, mut sum2, mut span, mut sweeps, mut steps) = (0.0, 0.0, 0.0, 0.0, 0, 0);
+    while t < 0.035 {
+        k.x = gas::FaceField::from_fn(&g, |i, j, l| face_k(0, [i, j, l], s.u().get(i, j, l)));
+        k.y = gas::FaceField::from_fn(&g, |i, j, l| face_k(1, [i, j, l], s.v().get(i, j, l)));
+        k.z = gas::FaceField::from_fn(&g, |i, j, l| face_k(2, [i, j, l], s.w().get(i, j, l)));
+        let dt = overshoot * s.max_stable_dt(&eps);
+        let r = s.step(dt, t, &eps, &eps, &k, &zero).unwrap();
+        assert!(r.converged, "t = {t}: {r:?}");
+        t += dt;
+        if t > 0.02 {
+            let p = s.pressure_at([0.1, 0.025, 0.105]);
+            (sum, sum2, span) = (sum + p * dt, sum2 + p * p * dt, span + dt);
+            (sweeps, steps) = (sweeps + r.iterations, steps + 1);
+        }
+    }
+    let mean = sum / span;
+    let sd = (sum2 / span - mean * mean).max(0.0).sqrt();
+    (mean, sd, sweeps as f64 / steps as f64)
+}
+
+/// The default Courant number of the summed bound gives the laboratory jet the same flow as a
+/// third of it, and no more pressure sweeps per step; 1.5 times the bound makes it oscillate.
+/// So the limit is where the scheme's stability ends, and the default keeps a margin below it.
+#[test]
+fn cavity_jet_is_the_same_at_the_default_courant_number() {
+    let (p_ref, sd_ref, sweeps_ref) = cavity_jet(0.3, 1.0);
+    let (p, sd, sweeps) = cavity_jet(SolaParams::default().courant, 1.0);
+    assert!(p_ref > 5000.0, "the jet should load the bed: {p_ref} Pa");
+    assert!(rel(p, p_ref) < 1e-3, "tap {p} Pa against {p_ref} Pa");
+    assert!(
+        (sd - sd_ref).abs() < 0.01 * p_ref,
+        "sd {sd} against {sd_ref} Pa"
+    );
+    assert!(
+        sweeps <= 1.1 * sweeps_ref,
+        "{sweeps} sweeps against {sweeps_ref}"
+    );
+    let (p_over, sd_over, _) = cavity_jet(1.0, 1.5);
+    assert!(
+        sd_over > 5.0 * sd_ref.max(0.005 * p_ref),
+        "beyond the bound: tap {p_over} ± {sd_over} Pa against {p_ref} ± {sd_ref} Pa"
+    );
+}

@@ -19,6 +19,8 @@
 //! particles with the gas forces set to zero. Each side then takes `RACEWAY_BENCH_STEPS` steps
 //! (default 800), in alternating chunks. `RACEWAY_SKIN=F` rebuilds both neighbour lists with a
 //! Verlet skin of F diameters (the run's is 0.1), to weigh rebuilds against longer lists.
+//! `RACEWAY_COURANT=C` sets the gas Courant number: a checkpoint carries the numerical parameters
+//! of the binary that wrote it.
 //!
 //! Sequence (without a checkpoint):
 //! 1. two identical beds (the fill is seeded, the DEM deterministic): the lower 0.23 m filled
@@ -263,6 +265,18 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
         .and_then(|s| s.parse::<f64>().ok())
     {
         config.skin = f * 2.0 * ck.system.particles().max_radius();
+    }
+    if let Some(c) = std::env::var("RACEWAY_COURANT")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+    {
+        let params = gas::SolaParams {
+            courant: c,
+            ..*coupling.gas().params()
+        };
+        coupling
+            .set_sola_params(params)
+            .unwrap_or_else(|e| panic!("RACEWAY_COURANT: {e}"));
     }
     let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
     let mut sys: dem::System = dem::System::from_state(config, ck.system);

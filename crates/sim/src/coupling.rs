@@ -453,6 +453,11 @@ impl Coupling {
         &self.gas
     }
 
+    /// Replaces the gas solver's numerical parameters ([`GasSolver::set_params`]).
+    pub fn set_sola_params(&mut self, params: gas::SolaParams) -> Result<(), GasError> {
+        self.gas.set_params(params)
+    }
+
     /// ε at cell centres from the particles (and the fixed beds) at the last gas step.
     pub fn void_fraction(&self) -> &CellField {
         &self.eps_old

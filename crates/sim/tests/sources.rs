@@ -233,14 +233,20 @@ position = [0.02, 0.01, {probe}]
     )
 }
 
-/// A bubbling bed of 3000 spheres of 3 mm on the wall over a 5 cm plenum, blown at 1.25 times
-/// the bed's Ergun onset in `coupling.rs` (0.752 m/s), as the fluidised bed there: the plenum's
-/// pressure, time-averaged, carries the bed's weight per area, as a distributor does.
+/// A bubbling bed of 3000 spheres of 3 mm on the wall over a 5 cm plenum, blown at twice the
+/// bed's Ergun onset in `coupling.rs` (0.752 m/s): the plenum's pressure, time-averaged, carries
+/// the bed's weight per area, as a distributor does.
+///
+/// What the gas does not carry rests on the wall under the bed: the mean load of the wall
+/// springs, k·overlap, equals the support that Newton's law leaves, W + Σm dv/dt − F_gas. That is
+/// 2.5% of W here. At 1.25 times the onset, as in `coupling.rs`, this narrow column of slugs
+/// leaves 3.1% of its weight on the wall, the same for gas steps at Courant 0.3, 0.6 and 0.9 with
+/// either Courant rule, so ΔP·A/W = 0.966–0.971 there.
 #[test]
 fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
     let particles = "[particles]\ndiameter = 0.003\ndensity = 1000.0\n[[particles.fill]]\n\
                      min = [0.0, 0.0, 0.05]\nmax = [0.04, 0.02, 0.15]\ncount = 3000\n";
-    let mut m = build(&column(0.05, 35, particles, 0.94));
+    let mut m = build(&column(0.05, 35, particles, 1.5));
     assert_eq!(m.system.config().domain_min.z, 0.05);
     assert!(m.system.config().walls[4], "the plenum's top is a wall");
     let weight = m.system.particles.mass.iter().sum::<f64>() * G;
@@ -248,7 +254,7 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
         let p = &m.system.particles;
         p.mass.iter().zip(&p.vel).map(|(m, v)| m * v.z).sum()
     };
-    let (mut pressure, mut force, mut n, mut m0) = (0.0, 0.0, 0.0, None);
+    let (mut pressure, mut force, mut floor, mut n, mut m0) = (0.0, 0.0, 0.0, 0.0, None);
     while m.system.time() < 1.2 {
         step(&mut m);
         if m.system.time() >= 0.4 {
@@ -257,18 +263,28 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
             pressure += c.pressure_at([0.02, 0.01, 0.025]);
             let ex = c.exchange();
             force += ex.on_particles.z + ex.pressure_on_particles.z;
+            // The wall springs of `[contact.wall]`, stiffness 300 N/m, on the plenum's top.
+            let p = &m.system.particles;
+            floor += (0..p.len())
+                .map(|i| 300.0 * (p.radius[i] - (p.pos[i].z - 0.05)).max(0.0))
+                .sum::<f64>();
             n += 1.0;
         }
     }
     let (pressure, force) = (pressure / n * 0.04 * 0.02 / weight, force / n / weight);
+    let floor = floor / n / weight;
     // Σ m dv/dt = F_gas + F_wall − W: what the wall under the bed carries.
     let (mom0, t0) = m0.unwrap();
     let wall = ((momentum(&m) - mom0) / (m.system.time() - t0)) / weight + 1.0 - force;
     println!(
         "plenum: ΔP·A/W = {pressure:.4}, gas force on the bed / W = {force:.4}, the wall \
-         carries {wall:.4} of W"
+         carries {wall:.4} of W, its springs {floor:.4}"
     );
     assert!((pressure - 1.0).abs() <= 0.03);
+    assert!(
+        (wall - floor).abs() <= 0.002,
+        "wall {wall}, springs {floor}"
+    );
     // The plenum passes the bed's whole gas force on to its pressure.
     assert!((pressure - force).abs() <= 0.01 * force);
     // Nothing below the bed takes momentum: ε = 1 there, and the fixed bed takes none.

@@ -184,42 +184,67 @@ impl GasSolver {
         -face.inward_sign() * sum * self.grid.face_area(a)
     }
 
-    /// The largest stable gas step for the next step, s: C·min_a Δx_a/max|u_a|, with
-    /// C = min(courant, α), over all faces, inlet and tuyere faces taken at full blast with the
-    /// void fraction `eps` of that step. Infinite when nothing moves or will move.
+    /// The largest stable gas step for the next step, s: C / max_c Σ_a s_a,c/Δx_a with
+    /// C = min(courant, α), where s_a,c is the larger |u_a| of cell c's two a-faces. Inlet and
+    /// tuyere faces count at full blast with the void fraction `eps` of that step. Infinite when
+    /// nothing moves or will move.
+    ///
+    /// This is the stability bound of the three-dimensional donor-cell upwind scheme,
+    /// Σ_a |u_a|Δt/Δx_a ≤ 1 (LeVeque, *Finite Volume Methods for Hyperbolic Problems*, 2002,
+    /// ch. 20), applied cell by cell. A per-axis limit C'·Δx_a/max|u_a| has to take C' = C/3 to be
+    /// as safe for diagonal flow; a jet along one axis gets three times its step here.
     ///
     /// # Panics
     /// If `eps` is for another grid.
     pub fn max_stable_dt(&self, eps: &CellField) -> f64 {
         assert_eq!(eps.grid_cells(), self.grid.n, "eps is for another grid");
         let n = self.grid.n;
-        let mut vmax = [0.0_f64; 3];
-        for (a, vm) in vmax.iter_mut().enumerate() {
-            *vm = self.vel.raw(a).data.iter().fold(0.0, |m, x| m.max(x.abs()));
-        }
-        // `vel` includes ghosts, which are copies or zeros of physical values.
-        for face in BoxFace::ALL {
-            let a = face.axis();
-            let (b, c) = other_axes(a);
-            let q = &self.full_inflow[face.index()];
-            for jc in 0..n[c] {
-                for jb in 0..n[b] {
-                    let qf = q[jb + n[b] * jc];
-                    if qf > 0.0 {
-                        let mut cell = [0; 3];
-                        cell[a] = if face.is_max() { n[a] - 1 } else { 0 };
-                        cell[b] = jb;
-                        cell[c] = jc;
-                        let v = qf / eps.get(cell[0], cell[1], cell[2]);
-                        vmax[a] = vmax[a].max(v);
+        let inv_dx: [f64; 3] = std::array::from_fn(|a| 1.0 / self.grid.dx[a]);
+        let raws = self.vel.raws();
+        // Full-blast interstitial speed through the boundary face of `cell` on `face`.
+        let inflow = |face: BoxFace, cell: [usize; 3]| {
+            let (b, c) = other_axes(face.axis());
+            let q = self.full_inflow[face.index()][cell[b] + n[b] * cell[c]];
+            if q > 0.0 {
+                q / eps.get(cell[0], cell[1], cell[2])
+            } else {
+                0.0
+            }
+        };
+        let plane_rate = |k: usize| {
+            let mut worst = 0.0_f64;
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let cell = [i, j, k];
+                    let mut rate = 0.0;
+                    for (a, u) in raws.iter().enumerate() {
+                        let lo = u.idx([i + 1, j + 1, k + 1]);
+                        let mut s = u.data[lo].abs().max(u.data[lo + u.st[a]].abs());
+                        if cell[a] == 0 {
+                            s = s.max(inflow(BoxFace::ALL[2 * a], cell));
+                        }
+                        if cell[a] + 1 == n[a] {
+                            s = s.max(inflow(BoxFace::ALL[2 * a + 1], cell));
+                        }
+                        rate += s * inv_dx[a];
                     }
+                    worst = worst.max(rate);
                 }
             }
+            worst
+        };
+        let worst = if self.parallel() {
+            (0..n[2])
+                .into_par_iter()
+                .map(plane_rate)
+                .reduce(|| 0.0, f64::max)
+        } else {
+            (0..n[2]).map(plane_rate).fold(0.0, f64::max)
+        };
+        if worst > 0.0 {
+            self.params.courant.min(self.params.alpha) / worst
+        } else {
+            f64::INFINITY
         }
-        let c = self.params.courant.min(self.params.alpha);
-        (0..3)
-            .filter(|&a| vmax[a] > 0.0)
-            .map(|a| c * self.grid.dx[a] / vmax[a])
-            .fold(f64::INFINITY, f64::min)
     }
 }
