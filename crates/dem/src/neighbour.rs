@@ -1,13 +1,21 @@
 //! Neighbour search: a cell list feeds a Verlet list with a skin.
 //!
 //! The list is a half list in compressed-row form: row `i` holds every slot `j > i` within
-//! r_i + r_j + skin, sorted. Each pair carries its tangential spring, so contact history lives
+//! r_i + r_j + h_i + h_j, sorted. Each pair carries its tangential spring, so contact history lives
 //! exactly as long as the pair is listed. A reverse index lets every particle gather the pairs
 //! where it is the second partner, in a fixed order: that is what makes the forces bit-identical
 //! for any thread count.
+//!
+//! Each particle has its own half-skin h_i (Verlet skin = h_i + h_j for a pair). It is the base
+//! skin/2, grown for a particle that moved far over the previous list's life
+//! ([`half_skin`]): in a raceway a few hundred particles in the jet move a hundred times faster
+//! than the bed, and with one skin for all they alone would force a rebuild every few steps. Their
+//! larger half-skins lengthen only their own rows, in the dilute cavity. The list is stale once
+//! two particles may have closed the gap between them ([`NeighbourList::is_stale`]).
 
 use glam::DVec3;
 use rayon::prelude::*;
+use std::cell::Cell;
 
 /// Rows smaller than this are filled sequentially inside one rayon task.
 const ROWS_PER_TASK: usize = 512;
@@ -15,6 +23,48 @@ const ROWS_PER_TASK: usize = 512;
 /// within the skin (half of the 12 touching neighbours of close packing, plus a few), and a longer
 /// row is searched a second time.
 const ROW_CAPACITY: usize = 24;
+
+/// A particle's half-skin may grow to this many times the base half-skin (skin/2): a fast
+/// particle's pairs then reach 2.5 skins, a pair of fast ones 4.
+const MAX_GROWTH: f64 = 4.0;
+/// A particle that moved d over the previous list's life gets the base half-skin plus this many
+/// times d, expecting to move about as far again: a particle that keeps its speed then no longer
+/// decides when the list is rebuilt, and its half-skin grows from list to list up to the cap.
+const LOOKAHEAD: f64 = 2.0;
+
+/// The half-skin of a particle that moved `moved` since the last build, for base half-skin `h0`:
+/// h0 while LOOKAHEAD·moved ≤ h0 (the bulk of a bed keeps the uniform skin), else
+/// min(h0 + LOOKAHEAD·moved, MAX_GROWTH·h0). Not finite (a particle gone astray) gives the cap.
+pub fn half_skin(h0: f64, moved: f64) -> f64 {
+    if LOOKAHEAD * moved <= h0 {
+        h0
+    } else {
+        (h0 + LOOKAHEAD * moved).min(MAX_GROWTH * h0)
+    }
+}
+
+thread_local! {
+    /// Set while reading a list written before per-particle half-skins ([`without_half_skins`]).
+    static NO_HALF_SKINS: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `read`, a deserialisation of lists written before they carried half-skins (raceway
+/// checkpoint format 4). Their half-skins are then read as absent, and
+/// [`NeighbourList::restore_half_skins`] makes them uniform, as those lists were built.
+pub fn without_half_skins<R>(read: impl FnOnce() -> R) -> R {
+    NO_HALF_SKINS.with(|f| f.set(true));
+    let out = read();
+    NO_HALF_SKINS.with(|f| f.set(false));
+    out
+}
+
+fn read_half_skins<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    if NO_HALF_SKINS.with(Cell::get) {
+        Ok(Vec::new())
+    } else {
+        serde::Deserialize::deserialize(d)
+    }
+}
 
 /// A uniform grid of cells, each at least one interaction range wide.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
@@ -74,6 +124,18 @@ impl CellGrid {
         }
     }
 
+    /// The box binned over.
+    fn bounds(&self) -> (DVec3, DVec3) {
+        let n = DVec3::new(self.dims[0] as f64, self.dims[1] as f64, self.dims[2] as f64);
+        (self.origin, self.origin + n / self.inv_size)
+    }
+
+    /// Cells each way that hold every point within `reach` of a point's cell.
+    fn cells_within(&self, reach: f64) -> [usize; 3] {
+        let m = (reach * self.inv_size).ceil().max(DVec3::ONE);
+        [m.x as usize, m.y as usize, m.z as usize]
+    }
+
     fn coords(&self, p: DVec3) -> [usize; 3] {
         let f = (p - self.origin) * self.inv_size;
         let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
@@ -96,15 +158,21 @@ impl CellGrid {
 
     /// Calls `f(j)` for every slot in the 27 cells around `p`.
     #[inline]
-    fn for_each_near(&self, p: DVec3, mut f: impl FnMut(usize)) {
+    fn for_each_near(&self, p: DVec3, f: impl FnMut(usize)) {
+        self.for_each_within(p, [1; 3], f);
+    }
+
+    /// Calls `f(j)` for every slot within `m[a]` cells of `p`'s cell along each axis a.
+    #[inline]
+    fn for_each_within(&self, p: DVec3, m: [usize; 3], mut f: impl FnMut(usize)) {
         let c = self.coords(p);
-        let lo = |v: usize| v.saturating_sub(1);
-        let hi = |v: usize, n: usize| (v + 1).min(n - 1);
-        for z in lo(c[2])..=hi(c[2], self.dims[2]) {
-            for y in lo(c[1])..=hi(c[1], self.dims[1]) {
+        let lo = |a: usize| c[a].saturating_sub(m[a]);
+        let hi = |a: usize| (c[a] + m[a]).min(self.dims[a] - 1);
+        for z in lo(2)..=hi(2) {
+            for y in lo(1)..=hi(1) {
                 let row = self.dims[0] * (y + self.dims[1] * z);
-                let a = self.start[row + lo(c[0])] as usize;
-                let b = self.start[row + hi(c[0], self.dims[0]) + 1] as usize;
+                let a = self.start[row + lo(0)] as usize;
+                let b = self.start[row + hi(0) + 1] as usize;
                 for &j in &self.items[a..b] {
                     f(j as usize);
                 }
@@ -134,12 +202,79 @@ pub struct NeighbourList {
     old_offsets: Vec<u32>,
     old_partner: Vec<u32>,
     old_history: Vec<DVec3>,
+    /// Half-skin h_i of each particle at the last build ([`half_skin`]).
+    #[serde(deserialize_with = "read_half_skins")]
+    half_skin: Vec<f64>,
     /// Scratch of the reverse index: the next free place per particle.
     #[serde(skip)]
     rev_fill: Vec<u32>,
     /// Scratch of the search: [`ROW_CAPACITY`] places per row.
     #[serde(skip)]
     row_scratch: Vec<u32>,
+    /// Scratch of the search: the particles with a grown half-skin, their positions, and a cell
+    /// grid over them alone.
+    #[serde(skip)]
+    fast: Vec<u32>,
+    #[serde(skip)]
+    fast_pos: Vec<DVec3>,
+    #[serde(skip)]
+    fast_grid: CellGrid,
+}
+
+/// One row's search: slots j > i within r_i + r_j + h_i + h_j.
+///
+/// A slow particle (base half-skin) finds its slow partners in the 27 cells around it, and its
+/// fast ones in the 27 cells of the fast particles' own grid, whose cells span any fast pair. A
+/// fast particle searches the main grid as far as its reach. So every pair is found once, in the
+/// row of its smaller slot.
+struct Search<'a> {
+    grid: &'a CellGrid,
+    fast_grid: &'a CellGrid,
+    fast: &'a [u32],
+    pos: &'a [DVec3],
+    radius: &'a [f64],
+    half: &'a [f64],
+    h0: f64,
+    /// Largest radius plus largest half-skin: how far beyond its own r_i + h_i a row must look.
+    reach: f64,
+}
+
+impl Search<'_> {
+    #[inline]
+    fn within(&self, i: usize, j: usize) -> bool {
+        // h_i + h_j first: for two base half-skins that is the skin exactly.
+        let r = self.radius[i] + self.radius[j] + (self.half[i] + self.half[j]);
+        self.pos[i].distance_squared(self.pos[j]) < r * r
+    }
+
+    #[inline]
+    fn row(&self, i: usize, mut f: impl FnMut(usize)) {
+        let p = self.pos[i];
+        if self.half[i] > self.h0 {
+            let m = self
+                .grid
+                .cells_within(self.radius[i] + self.half[i] + self.reach);
+            self.grid.for_each_within(p, m, |j| {
+                if j > i && self.within(i, j) {
+                    f(j);
+                }
+            });
+            return;
+        }
+        self.grid.for_each_near(p, |j| {
+            if j > i && self.half[j] <= self.h0 && self.within(i, j) {
+                f(j);
+            }
+        });
+        if !self.fast.is_empty() {
+            self.fast_grid.for_each_near(p, |k| {
+                let j = self.fast[k] as usize;
+                if j > i && self.within(i, j) {
+                    f(j);
+                }
+            });
+        }
+    }
 }
 
 impl NeighbourList {
@@ -167,17 +302,32 @@ impl NeighbourList {
         self.partner.len()
     }
 
-    /// Whether the list may miss a contact, given the sum of the two largest displacements since
-    /// it was built: a pair left out was at least a skin beyond touching, and closing that gap
-    /// takes a skin of combined displacement (the usual criterion, twice the largest displacement
-    /// against the skin, waits for no more than half as long when few particles move fast, as in
-    /// a jet). NaN counts as stale.
-    pub fn is_stale(&self, two_largest: f64) -> bool {
-        two_largest.is_nan() || two_largest > self.skin
+    /// Whether the list may miss a contact, given the sum of the two largest excesses
+    /// e_i = |x_i − x_i,build| − h_i since it was built: a pair left out was at least h_i + h_j
+    /// beyond touching, and closing that gap takes e_i + e_j > 0. With uniform half-skins this is
+    /// the two largest displacements against the skin (the usual criterion, twice the largest
+    /// displacement against the skin, waits for no more than half as long when few particles move
+    /// fast, as in a jet). NaN counts as stale.
+    pub fn is_stale(&self, two_largest_excess: f64) -> bool {
+        !(two_largest_excess <= 0.0)
     }
 
     pub fn pos_at_build(&self) -> &[DVec3] {
         &self.pos_at_build
+    }
+
+    /// Half-skin of each particle at the last build.
+    pub fn half_skins(&self) -> &[f64] {
+        &self.half_skin
+    }
+
+    /// After reading a list of `n` particles: one written without half-skins
+    /// ([`without_half_skins`]) was built with the uniform skin/2.
+    pub fn restore_half_skins(&mut self, n: usize) {
+        if self.half_skin.len() != n {
+            self.half_skin.clear();
+            self.half_skin.resize(n, 0.5 * self.skin);
+        }
     }
 
     /// Rebuilds the list for `pos`/`radius` (already binned in `self.grid`).
@@ -190,11 +340,30 @@ impl NeighbourList {
         std::mem::swap(&mut self.offsets, &mut self.old_offsets);
         std::mem::swap(&mut self.partner, &mut self.old_partner);
         std::mem::swap(&mut self.history, &mut self.old_history);
-        let skin = self.skin;
-        let grid = &self.grid;
-        let within = |i: usize, j: usize| {
-            let r = radius[i] + radius[j] + skin;
-            pos[i].distance_squared(pos[j]) < r * r
+        self.set_half_skins(pos, old_of_new);
+        let h0 = 0.5 * self.skin;
+        let rmax = radius.iter().copied().fold(0.0, f64::max);
+        let hmax = self.half_skin.iter().copied().fold(h0, f64::max);
+        self.fast.clear();
+        self.fast
+            .extend((0..n as u32).filter(|&i| self.half_skin[i as usize] > h0));
+        if !self.fast.is_empty() {
+            self.fast_pos.clear();
+            self.fast_pos
+                .extend(self.fast.iter().map(|&i| pos[i as usize]));
+            let (lo, hi) = self.grid.bounds();
+            self.fast_grid
+                .bin(&self.fast_pos, lo, hi, 2.0 * (rmax + hmax));
+        }
+        let search = Search {
+            grid: &self.grid,
+            fast_grid: &self.fast_grid,
+            fast: &self.fast,
+            pos,
+            radius,
+            half: &self.half_skin,
+            h0,
+            reach: rmax + hmax,
         };
 
         // Pass 1: search each row once, into a scratch of ROW_CAPACITY places per row, sorted.
@@ -208,13 +377,11 @@ impl NeighbourList {
             .with_min_len(64)
             .for_each(|(i, (count, row))| {
                 let mut c = 0;
-                grid.for_each_near(pos[i], |j| {
-                    if j > i && within(i, j) {
-                        if c < ROW_CAPACITY {
-                            row[c] = j as u32;
-                        }
-                        c += 1;
+                search.row(i, |j| {
+                    if c < ROW_CAPACITY {
+                        row[c] = j as u32;
                     }
+                    c += 1;
                 });
                 row[..c.min(ROW_CAPACITY)].sort_unstable();
                 *count = c as u32;
@@ -235,11 +402,9 @@ impl NeighbourList {
                 return;
             }
             let mut k = 0;
-            grid.for_each_near(pos[i], |j| {
-                if j > i && within(i, j) {
-                    row[k] = j as u32;
-                    k += 1;
-                }
+            search.row(i, |j| {
+                row[k] = j as u32;
+                k += 1;
             });
             row.sort_unstable();
         });
@@ -306,6 +471,25 @@ impl NeighbourList {
         self.pos_at_build.extend_from_slice(pos);
         self.builds += 1;
     }
+
+    /// [`half_skin`] of every particle, from how far it moved since the last build (a new
+    /// particle, or the first build: not at all).
+    fn set_half_skins(&mut self, pos: &[DVec3], old_of_new: Option<&[u32]>) {
+        let h0 = 0.5 * self.skin;
+        let old = &self.pos_at_build;
+        self.half_skin.resize(pos.len(), h0);
+        self.half_skin
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, h)| {
+                let before = match old_of_new {
+                    None => old.get(i),
+                    Some(map) => old.get(map[i] as usize),
+                };
+                *h = before.map_or(h0, |&b| half_skin(h0, pos[i].distance(b)));
+            });
+    }
 }
 
 /// Runs `f(row, slice)` over the rows of a compressed-row buffer, splitting recursively so that
@@ -341,21 +525,36 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// Stale once the two largest displacements add up past the skin (0.6 mm here); NaN is stale.
+    /// Stale once the two largest excesses over the half-skins add up past zero; NaN is stale.
     #[test]
-    fn stale_when_two_displacements_close_the_skin() {
+    fn stale_when_two_displacements_close_the_gap() {
         let nl = NeighbourList::new(6e-4);
+        assert!(!nl.is_stale(-1e-4));
         assert!(!nl.is_stale(0.0));
-        assert!(!nl.is_stale(6e-4));
-        assert!(nl.is_stale(6.000001e-4));
+        assert!(nl.is_stale(1e-12));
         assert!(nl.is_stale(f64::NAN));
     }
 
-    fn brute(pos: &[DVec3], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    /// The half-skin rule by hand, base h0 = 0.3 mm: the base until 2·moved exceeds it, then
+    /// h0 + 2·moved, capped at 4·h0 = 1.2 mm.
+    #[test]
+    fn half_skin_hand_values() {
+        let h0 = 3e-4;
+        assert_eq!(half_skin(h0, 0.0), h0);
+        assert_eq!(half_skin(h0, 1.5e-4), h0);
+        assert!((half_skin(h0, 2e-4) - 7e-4).abs() < 1e-18);
+        assert!((half_skin(h0, 4.5e-4) - 1.2e-3).abs() < 1e-18);
+        assert!((half_skin(h0, 1.0) - 1.2e-3).abs() < 1e-18);
+        assert!((half_skin(h0, f64::NAN) - 1.2e-3).abs() < 1e-18);
+        assert_eq!(half_skin(0.0, 1.0), 0.0);
+    }
+
+    /// Every pair within r_i + r_j + h_i + h_j, by the O(N²) search.
+    fn brute(pos: &[DVec3], radius: &[f64], half: &[f64]) -> Vec<(u32, u32)> {
         let mut v = Vec::new();
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
-                let r = radius[i] + radius[j] + skin;
+                let r = radius[i] + radius[j] + (half[i] + half[j]);
                 if pos[i].distance_squared(pos[j]) < r * r {
                     v.push((i as u32, j as u32));
                 }
@@ -398,7 +597,7 @@ mod tests {
             "row 0 has {}",
             nl.offsets[1]
         );
-        assert_eq!(listed(&nl), brute(&pos, &radius, 1e-4));
+        assert_eq!(listed(&nl), brute(&pos, &radius, &[5e-5; 201]));
     }
 
     proptest! {
@@ -417,7 +616,8 @@ mod tests {
             let mut nl = NeighbourList::new(skin);
             nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 2.0 * rmax + skin);
             nl.build(&pos, &radius, None);
-            prop_assert_eq!(listed(&nl), brute(&pos, &radius, skin));
+            prop_assert!(nl.half_skins().iter().all(|&h| h == 0.5 * skin));
+            prop_assert_eq!(listed(&nl), brute(&pos, &radius, &vec![0.5 * skin; pos.len()]));
             // Reverse index covers every pair exactly once.
             let mut seen = vec![0u32; nl.pairs()];
             for &p in &nl.rev_pairs { seen[p as usize] += 1; }
@@ -427,6 +627,67 @@ mod tests {
                 prop_assert!(p >= nl.offsets[i] as usize && p < nl.offsets[i + 1] as usize);
             }
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// After the particles moved, each by its own distance (some a few skins, as in a jet),
+        /// the rebuilt list has grown half-skins and is still exactly the O(N²) list for them.
+        #[test]
+        fn grown_half_skins_match_brute_force(
+            pts in prop::collection::vec(
+                ((0.0f64..0.1, 0.0f64..0.1, 0.0f64..0.1), 0.002f64..0.005,
+                 (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), 0.0f64..1.0), 0..400),
+            skin in 1e-4f64..0.002,
+        ) {
+            let pos: Vec<DVec3> = pts.iter().map(|&((x, y, z), ..)| DVec3::new(x, y, z)).collect();
+            let radius: Vec<f64> = pts.iter().map(|&(_, r, ..)| r).collect();
+            let rmax = radius.iter().copied().fold(0.0, f64::max);
+            let mut nl = NeighbourList::new(skin);
+            nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 2.0 * rmax + skin);
+            nl.build(&pos, &radius, None);
+            // A quarter of the particles move up to 3 skins, the rest up to a tenth of one.
+            let moved: Vec<DVec3> = pts
+                .iter()
+                .zip(&pos)
+                .map(|(&(_, _, (x, y, z), u), &p)| {
+                    let far = if u < 0.25 { 3.0 } else { 0.1 };
+                    p + far * skin * DVec3::new(x, y, z)
+                })
+                .collect();
+            nl.grid.bin(&moved, DVec3::ZERO, DVec3::splat(0.1), 2.0 * rmax + skin);
+            nl.build(&moved, &radius, None);
+            for ((h, a), b) in nl.half_skins().iter().zip(&pos).zip(&moved) {
+                prop_assert_eq!(*h, half_skin(0.5 * skin, a.distance(*b)));
+            }
+            prop_assert_eq!(listed(&nl), brute(&moved, &radius, nl.half_skins()));
+        }
+    }
+
+    /// A list as written before it carried half-skins (its encoding without the last field) reads
+    /// back under [`without_half_skins`], and is restored with the uniform skin/2 it was built with.
+    #[test]
+    fn a_list_without_half_skins_reads_as_uniform() {
+        let pos: Vec<DVec3> = (0..20).map(|k| DVec3::splat(0.004 * k as f64)).collect();
+        let radius = vec![0.003; 20];
+        let mut nl = NeighbourList::new(6e-4);
+        nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 0.0066);
+        nl.build(&pos, &radius, None);
+        let mut old = nl.clone();
+        old.half_skin.clear();
+        let mut bytes = postcard::to_stdvec(&old).unwrap();
+        // The empty vector, last of the fields, is one byte: its length.
+        assert_eq!(bytes.pop(), Some(0));
+        assert!(postcard::from_bytes::<NeighbourList>(&bytes).is_err());
+        let mut read: NeighbourList =
+            without_half_skins(|| postcard::from_bytes(&bytes)).unwrap();
+        assert!(read.half_skins().is_empty());
+        read.restore_half_skins(20);
+        assert_eq!(read.half_skins(), nl.half_skins());
+        assert_eq!(read.partner, nl.partner);
+        // And the flag is cleared: the full encoding reads as before.
+        let full: NeighbourList = postcard::from_bytes(&postcard::to_stdvec(&nl).unwrap()).unwrap();
+        assert_eq!(full.half_skins(), nl.half_skins());
     }
 
     #[test]

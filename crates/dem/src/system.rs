@@ -228,6 +228,8 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
     pub fn from_state(config: Config, state: SystemState) -> Self {
         let pairs = vec![PairOut::default(); state.neighbours.pairs()];
         let reskin = config.skin != state.neighbours.skin();
+        let mut neighbours = state.neighbours;
+        neighbours.restore_half_skins(state.particles.len());
         let mut sys = Self {
             pair_law: (
                 N::from_params(&config.particle_contact),
@@ -236,7 +238,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             wall_law: wall_laws(&config),
             config,
             particles: state.particles,
-            neighbours: state.neighbours,
+            neighbours,
             pairs,
             wall_history: state.wall_history,
             wall_touch: state.wall_touch,
@@ -307,7 +309,8 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     pub fn memory_bytes(&self) -> usize {
         let p = &self.particles;
         let v3 = std::mem::size_of::<DVec3>();
-        let per_particle = 6 * v3 + 6 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
+        let per_particle =
+            6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
         let per_pair = std::mem::size_of::<PairOut>() + v3 + 4 + 4;
         p.len() * per_particle + self.pairs.len() * per_pair
     }
@@ -336,11 +339,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     /// per-particle gather with walls and gravity; second half kick.
     pub fn step(&mut self, dt: f64) -> Result<(), Divergence> {
         if !self.config.frozen {
-            let (disp2, outside, max_speed2) = self.kick_drift(dt);
+            let (excess, outside, max_speed2) = self.kick_drift(dt);
             if outside && self.check_faces()? {
                 self.remove_escaped();
             }
-            if self.neighbours.is_stale(disp2[0].sqrt() + disp2[1].sqrt()) {
+            if self.neighbours.is_stale(excess[0] + excess[1]) {
                 self.rebuild(false);
             }
             self.evaluate_forces(dt, 0.5 * dt, 0.5 * dt, max_speed2.sqrt())?;
@@ -350,9 +353,9 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         Ok(())
     }
 
-    /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the two largest squared displacements since
-    /// the last neighbour build (largest first), and whether any centre is outside the box (or not
-    /// finite).
+    /// v += ½Δt F/m, ω += ½Δt T/I, x += Δt v; returns the two largest excesses of a displacement
+    /// since the last neighbour build over the particle's half-skin (largest first; see
+    /// [`NeighbourList::is_stale`]), and whether any centre is outside the box (or not finite).
     ///
     /// Also returns the largest speed predicted to the end of the step (with last step's force),
     /// which bounds how close two particles must be for their dashpot to act this step.
@@ -360,7 +363,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let h = 0.5 * dt;
         let (lo, hi) = (self.config.domain_min, self.config.domain_max);
         let p = &mut self.particles;
-        let built = self.neighbours.pos_at_build();
+        let (built, half) = (self.neighbours.pos_at_build(), self.neighbours.half_skins());
         let (force, torque, inv_mass, inv_inertia, external) = (
             &p.force,
             &p.torque,
@@ -378,7 +381,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             .into_par_iter()
             .enumerate()
             .map(|(c, (xs, vs, ws, works))| {
-                let mut acc = ([0.0f64; 2], false, 0.0f64);
+                let mut acc = ([f64::NEG_INFINITY; 2], false, 0.0f64);
                 for k in 0..xs.len() {
                     let i = c * CHUNK + k;
                     let (x, v, w) = (&mut xs[k], &mut vs[k], &mut ws[k]);
@@ -394,7 +397,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                     let inside = x.cmpge(lo).all() && x.cmple(hi).all();
                     let speed2 = (*v + h * im * force[i]).length_squared();
                     acc = (
-                        top_two(acc.0, [x.distance_squared(built[i]), 0.0]),
+                        top_two(acc.0, [x.distance(built[i]) - half[i], f64::NEG_INFINITY]),
                         acc.1 || !inside,
                         acc.2.max(speed2),
                     );
@@ -402,7 +405,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                 acc
             })
             .reduce(
-                || ([0.0; 2], false, 0.0),
+                || ([f64::NEG_INFINITY; 2], false, 0.0),
                 |a, b| (top_two(a.0, b.0), a.1 || b.1, a.2.max(b.2)),
             )
     }

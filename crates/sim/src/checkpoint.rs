@@ -16,7 +16,10 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 4;
+pub const FORMAT: u32 = 5;
+/// The format before the neighbour list carried per-particle half-skins, still read: its lists
+/// were built with the uniform skin (see [`dem::neighbour::without_half_skins`]).
+const FORMAT_UNIFORM_SKIN: u32 = 4;
 /// The binary's version; a checkpoint from another version is refused rather than misread.
 pub const BINARY: &str = env!("CARGO_PKG_VERSION");
 /// Name of the checkpoint in a run directory.
@@ -94,7 +97,8 @@ impl std::fmt::Display for CheckpointError {
             }
             CheckpointError::Format { path, found } => write!(
                 f,
-                "{}: checkpoint format {found}, this binary reads format {FORMAT}",
+                "{}: checkpoint format {found}, this binary reads formats \
+                 {FORMAT_UNIFORM_SKIN} and {FORMAT}",
                 path.display()
             ),
             CheckpointError::Binary { path, found } => write!(
@@ -133,7 +137,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         return Err(CheckpointError::NotACheckpoint(p()));
     }
     let found = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if found != FORMAT {
+    if found != FORMAT && found != FORMAT_UNIFORM_SKIN {
         return Err(CheckpointError::Format { path: p(), found });
     }
     // The binary version leads the body, so it can be checked before the rest is decoded.
@@ -145,7 +149,13 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             found: binary,
         });
     }
-    postcard::from_bytes(&bytes[12..]).map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))
+    let decode = || postcard::from_bytes(&bytes[12..]);
+    let decoded = if found == FORMAT_UNIFORM_SKIN {
+        dem::neighbour::without_half_skins(decode)
+    } else {
+        decode()
+    };
+    decoded.map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))
 }
 
 /// The particles of a checkpoint and the Verlet skin they were run with: a prepared bed that
