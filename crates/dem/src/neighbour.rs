@@ -126,7 +126,11 @@ impl CellGrid {
 
     /// The box binned over.
     fn bounds(&self) -> (DVec3, DVec3) {
-        let n = DVec3::new(self.dims[0] as f64, self.dims[1] as f64, self.dims[2] as f64);
+        let n = DVec3::new(
+            self.dims[0] as f64,
+            self.dims[1] as f64,
+            self.dims[2] as f64,
+        );
         (self.origin, self.origin + n / self.inv_size)
     }
 
@@ -309,7 +313,7 @@ impl NeighbourList {
     /// displacement against the skin, waits for no more than half as long when few particles move
     /// fast, as in a jet). NaN counts as stale.
     pub fn is_stale(&self, two_largest_excess: f64) -> bool {
-        !(two_largest_excess <= 0.0)
+        two_largest_excess.is_nan() || two_largest_excess > 0.0
     }
 
     pub fn pos_at_build(&self) -> &[DVec3] {
@@ -679,8 +683,7 @@ mod tests {
         // The empty vector, last of the fields, is one byte: its length.
         assert_eq!(bytes.pop(), Some(0));
         assert!(postcard::from_bytes::<NeighbourList>(&bytes).is_err());
-        let mut read: NeighbourList =
-            without_half_skins(|| postcard::from_bytes(&bytes)).unwrap();
+        let mut read: NeighbourList = without_half_skins(|| postcard::from_bytes(&bytes)).unwrap();
         assert!(read.half_skins().is_empty());
         read.restore_half_skins(20);
         assert_eq!(read.half_skins(), nl.half_skins());

@@ -309,8 +309,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     pub fn memory_bytes(&self) -> usize {
         let p = &self.particles;
         let v3 = std::mem::size_of::<DVec3>();
-        let per_particle =
-            6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
+        let per_particle = 6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
         let per_pair = std::mem::size_of::<PairOut>() + v3 + 4 + 4;
         p.len() * per_particle + self.pairs.len() * per_pair
     }
