@@ -285,18 +285,21 @@ fn fill_pressure_ghosts(p: &mut Raw, n: [usize; 3], faces: &[FaceBc; 6]) {
 
 /// ε at the faces: the mean of the two neighbouring cells inside, the adjacent cell's value on
 /// the boundary; ghosts are copies.
-fn face_eps(eps: &Raw, out: &mut FaceFields, n: [usize; 3]) {
+fn face_eps(eps: &Raw, out: &mut FaceFields, n: [usize; 3], parallel: bool) {
     for a in 0..3 {
         let r = out.raw_mut(a);
         let (cs, fs) = (eps.st, r.st);
         let hi: [usize; 3] = std::array::from_fn(|b| n[b] + usize::from(b == a));
-        for k in 1..=hi[2] {
+        for_planes(&mut r.data, fs[2], parallel, |k, plane| {
+            if k < 1 || k > hi[2] {
+                return;
+            }
             for j in 1..=hi[1] {
-                let (c0, f0) = (cs[1] * j + cs[2] * k, fs[1] * j + fs[2] * k);
+                let (c0, f0) = (cs[1] * j + cs[2] * k, fs[1] * j);
                 for i in 1..=hi[0] {
                     let ka = [i, j, k][a];
-                    let (c, f) = (c0 + i, f0 + i);
-                    r.data[f] = if ka == 1 {
+                    let c = c0 + i;
+                    plane[f0 + i] = if ka == 1 {
                         eps.data[c]
                     } else if ka == n[a] + 1 {
                         eps.data[c - cs[a]]
@@ -305,8 +308,28 @@ fn face_eps(eps: &Raw, out: &mut FaceFields, n: [usize; 3]) {
                     };
                 }
             }
-        }
+        });
         fill_face_ghosts(r, a, n, [false; 6]);
+    }
+}
+
+/// The first physical value of `raw` (of `shape`, in storage order) for which `bad` holds.
+fn first_bad(
+    raw: &Raw,
+    shape: [usize; 3],
+    parallel: bool,
+    bad: impl Fn(f64) -> bool + Sync,
+) -> Option<f64> {
+    let plane = |k: usize| {
+        (1..=shape[1]).find_map(|j| {
+            let s = raw.idx([1, j, k]);
+            raw.data[s..s + shape[0]].iter().copied().find(|&x| bad(x))
+        })
+    };
+    if parallel {
+        (1..=shape[2]).into_par_iter().find_map_first(plane)
+    } else {
+        (1..=shape[2]).find_map(plane)
     }
 }
 
@@ -815,12 +838,8 @@ impl GasSolver {
             if e.grid_cells() != self.grid.n {
                 return Err(GasError::Input(format!("{name} is for another grid")));
             }
-            let bad = |x: &f64| !(*x > 0.0 && *x <= 1.0);
-            if let Some(x) = e
-                .raw
-                .rows(e.shape())
-                .find_map(|r| r.iter().find(|x| bad(x)))
-            {
+            let bad = |x: f64| !(x > 0.0 && x <= 1.0);
+            if let Some(x) = first_bad(&e.raw, e.shape(), self.parallel(), bad) {
                 return Err(GasError::Input(format!(
                     "{name} holds {x}: void fraction must be in (0, 1]"
                 )));
@@ -830,16 +849,12 @@ impl GasSolver {
             if ff.grid_cells() != self.grid.n {
                 return Err(GasError::Input(format!("{name} is for another grid")));
             }
-            let ok = |x: &f64| x.is_finite() && (!nonneg || *x >= 0.0);
-            let rows =
-                ff.x.raw
-                    .rows(ff.x.shape())
-                    .chain(ff.y.raw.rows(ff.y.shape()))
-                    .chain(ff.z.raw.rows(ff.z.shape()));
-            let bad = rows
-                .filter(|r| !r.iter().all(ok))
-                .find_map(|r| r.iter().find(|x| !ok(x)));
-            if let Some(x) = bad {
+            let bad = |x: f64| !(x.is_finite() && (!nonneg || x >= 0.0));
+            let parallel = self.parallel();
+            let found = first_bad(&ff.x.raw, ff.x.shape(), parallel, bad)
+                .or_else(|| first_bad(&ff.y.raw, ff.y.shape(), parallel, bad))
+                .or_else(|| first_bad(&ff.z.raw, ff.z.shape(), parallel, bad));
+            if let Some(x) = found {
                 return Err(GasError::Input(format!(
                     "{name} holds {x}: must be finite{}",
                     if nonneg { " and ≥ 0" } else { "" }
@@ -896,8 +911,8 @@ impl GasSolver {
         parallel: bool,
     ) {
         let n = self.grid.n;
-        face_eps(&eps_old.raw, &mut self.w.efo, n);
-        face_eps(&eps_new.raw, &mut self.w.efn, n);
+        face_eps(&eps_old.raw, &mut self.w.efo, n, parallel);
+        face_eps(&eps_new.raw, &mut self.w.efn, n, parallel);
         for a in 0..3 {
             fill_face_ghosts(self.vel.raw_mut(a), a, n, self.zero_tangential);
         }
@@ -906,9 +921,13 @@ impl GasSolver {
         for a in 0..3 {
             let (e, u) = (self.w.efo.raw(a), self.w.old.raw(a));
             let f = self.w.flux.raw_mut(a);
-            for ((f, e), u) in f.data.iter_mut().zip(&e.data).zip(&u.data) {
-                *f = e * u;
-            }
+            let plane = f.st[2];
+            for_planes(&mut f.data, plane, parallel, |k, f| {
+                let range = k * plane..(k + 1) * plane;
+                for ((f, e), u) in f.iter_mut().zip(&e.data[range.clone()]).zip(&u.data[range]) {
+                    *f = e * u;
+                }
+            });
         }
 
         self.predict(dt, drag_k, solid_vel, parallel);
@@ -1093,44 +1112,66 @@ impl GasSolver {
     ) {
         let n = self.grid.n;
         let rho = self.props.density;
+        let parallel = self.parallel();
         for a in 0..3 {
             let outlet = [self.outlet(2 * a), self.outlet(2 * a + 1)];
             let (lo, hi) = mobile_range(n[a], outlet[0], outlet[1]);
+            // The computed faces: lo..=hi along a, every cell across.
+            let first: [usize; 3] = std::array::from_fn(|b| if b == a { lo } else { 1 });
+            let last: [usize; 3] = std::array::from_fn(|b| if b == a { hi } else { n[b] });
             let k = drag_k.raw(a);
+            let dx = self.grid.dx[a];
             let coef = self.w.coef.raw_mut(a);
-            coef.data.iter_mut().for_each(|x| *x = 0.0);
-            let (b, c) = other_axes(a);
-            for kc in 1..=n[c] {
-                for kb in 1..=n[b] {
-                    for ka in lo..=hi {
-                        let mut p = [0; 3];
-                        p[a] = ka;
-                        p[b] = kb;
-                        p[c] = kc;
-                        let i = coef.idx(p);
+            let st = coef.st;
+            for_planes(&mut coef.data, st[2], parallel, |kz, plane| {
+                plane.fill(0.0);
+                if kz < first[2] || kz > last[2] {
+                    return;
+                }
+                for j in first[1]..=last[1] {
+                    for i in first[0]..=last[0] {
+                        let ka = [i, j, kz][a];
+                        let f = i + st[1] * j;
                         let m = if ka == 1 || ka == n[a] + 1 { 2.0 } else { 1.0 };
-                        coef.data[i] = m * dt / (rho * self.grid.dx[a] * (1.0 + dt * k.data[i]));
+                        plane[f] = m * dt / (rho * dx * (1.0 + dt * k.data[f + st[2] * kz]));
                     }
                 }
-            }
+            });
         }
         let inv_dx = self.grid.dx.map(|d| 1.0 / d);
         let omega = self.params.omega;
-        for kk in 1..=n[2] {
+        let (efn, coef) = (self.w.efn.raws(), self.w.coef.raws());
+        let cst = self.p.raw.st;
+        let (inv, deps) = (&mut self.w.inv.raw.data, &mut self.w.deps.raw.data);
+        let body = |kk: usize, (inv, deps): (&mut [f64], &mut [f64])| {
+            if kk < 1 || kk > n[2] {
+                return;
+            }
             for j in 1..=n[1] {
                 for i in 1..=n[0] {
                     let p = [i, j, kk];
-                    let ci = self.p.raw.idx(p);
+                    let c = i + cst[1] * j;
+                    let ci = c + cst[2] * kk;
                     let mut diag = 0.0;
                     for (a, inv) in inv_dx.iter().enumerate() {
-                        let (e, cf) = (self.w.efn.raw(a), self.w.coef.raw(a));
+                        let (e, cf) = (efn[a], coef[a]);
                         let (l, r) = (e.idx(p), e.idx(plus(p, a)));
                         diag += (e.data[r] * cf.data[r] + e.data[l] * cf.data[l]) * inv;
                     }
-                    self.w.inv.raw.data[ci] = if diag > 0.0 { omega / diag } else { 0.0 };
-                    self.w.deps.raw.data[ci] = (eps_new.raw.data[ci] - eps_old.raw.data[ci]) / dt;
+                    inv[c] = if diag > 0.0 { omega / diag } else { 0.0 };
+                    deps[c] = (eps_new.raw.data[ci] - eps_old.raw.data[ci]) / dt;
                 }
             }
+        };
+        if parallel {
+            inv.par_chunks_mut(cst[2])
+                .zip(deps.par_chunks_mut(cst[2]))
+                .enumerate()
+                .for_each(|(k, x)| body(k, x));
+        } else {
+            (inv.chunks_mut(cst[2]).zip(deps.chunks_mut(cst[2])))
+                .enumerate()
+                .for_each(|(k, x)| body(k, x));
         }
     }
 
@@ -1140,19 +1181,26 @@ impl GasSolver {
         let mut u_ref = self.params.reference_velocity;
         for a in 0..3 {
             let (e, u) = (self.w.efn.raw(a), self.vel.raw(a));
-            let (b, c) = other_axes(a);
-            for kc in 1..=n[c] {
-                for kb in 1..=n[b] {
-                    for ka in 1..=n[a] + 1 {
-                        let mut p = [0; 3];
-                        p[a] = ka;
-                        p[b] = kb;
-                        p[c] = kc;
-                        let i = u.idx(p);
-                        u_ref = u_ref.max((e.data[i] * u.data[i]).abs());
+            let hi: [usize; 3] = std::array::from_fn(|b| n[b] + usize::from(b == a));
+            let plane = |k: usize| {
+                let mut m = 0.0_f64;
+                for j in 1..=hi[1] {
+                    let row = u.idx([1, j, k])..u.idx([hi[0] + 1, j, k]);
+                    for (e, u) in e.data[row.clone()].iter().zip(&u.data[row]) {
+                        m = m.max((e * u).abs());
                     }
                 }
-            }
+                m
+            };
+            let m = if parallel {
+                (1..=hi[2])
+                    .into_par_iter()
+                    .map(plane)
+                    .reduce(|| 0.0, f64::max)
+            } else {
+                (1..=hi[2]).map(plane).fold(0.0, f64::max)
+            };
+            u_ref = u_ref.max(m);
         }
         let deps_max = self.w.deps.values().fold(0.0_f64, |m, d| m.max(d.abs()));
         let dx_min = self.grid.dx_min();

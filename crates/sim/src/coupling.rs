@@ -903,20 +903,22 @@ impl Coupling {
         for (along, face) in [(0, 2 * a), (n[a], 2 * a + 1)] {
             let outlet = matches!(faces[face], FaceBc::Outlet { .. });
             let inward = if face % 2 == 0 { 1.0 } else { -1.0 };
-            for k in 0..s[2] {
-                for j in 0..s[1] {
-                    for i in 0..s[0] {
-                        if [i, j, k][a] != along {
-                            continue;
-                        }
-                        let f = flat(s, i, j, k);
-                        let u = self.u_face[a][f];
-                        let inflow = !outlet && inward * u > 0.0;
-                        self.inflow[a][f] = inflow;
-                        if inflow {
-                            let d = self.c_face[a][f] * u - self.w_face[a][f];
-                            self.g_face[a][f] = -d / (self.eps_face[a][f] * self.cv_face[a][f]);
-                        }
+            let (b, c) = match a {
+                0 => (1, 2),
+                1 => (0, 2),
+                _ => (0, 1),
+            };
+            for jc in 0..s[c] {
+                for jb in 0..s[b] {
+                    let mut q = [0; 3];
+                    (q[a], q[b], q[c]) = (along, jb, jc);
+                    let f = flat(s, q[0], q[1], q[2]);
+                    let u = self.u_face[a][f];
+                    let inflow = !outlet && inward * u > 0.0;
+                    self.inflow[a][f] = inflow;
+                    if inflow {
+                        let d = self.c_face[a][f] * u - self.w_face[a][f];
+                        self.g_face[a][f] = -d / (self.eps_face[a][f] * self.cv_face[a][f]);
                     }
                 }
             }
