@@ -294,18 +294,37 @@ fn face_eps(eps: &Raw, out: &mut FaceFields, n: [usize; 3], parallel: bool) {
             if k < 1 || k > hi[2] {
                 return;
             }
+            // Row by row: the cells' row at (j, k) starts at `cell_row(j, k)`.
+            let cell_row = |j: usize, k: usize| &eps.data[cs[1] * j + cs[2] * k + 1..][..n[0]];
             for j in 1..=hi[1] {
-                let (c0, f0) = (cs[1] * j + cs[2] * k, fs[1] * j);
-                for i in 1..=hi[0] {
-                    let ka = [i, j, k][a];
-                    let c = c0 + i;
-                    plane[f0 + i] = if ka == 1 {
-                        eps.data[c]
-                    } else if ka == n[a] + 1 {
-                        eps.data[c - cs[a]]
+                let out = &mut plane[fs[1] * j + 1..][..hi[0]];
+                if a == 0 {
+                    let e = cell_row(j, k);
+                    out[0] = e[0];
+                    for (o, w) in out[1..n[0]].iter_mut().zip(e.windows(2)) {
+                        *o = 0.5 * (w[0] + w[1]);
+                    }
+                    out[n[0]] = e[n[0] - 1];
+                    continue;
+                }
+                // Along y or z: the face row lies between two cell rows, or on the boundary.
+                let ka = if a == 1 { j } else { k };
+                let below = |m: usize| {
+                    if a == 1 {
+                        cell_row(m, k)
                     } else {
-                        0.5 * (eps.data[c - cs[a]] + eps.data[c])
-                    };
+                        cell_row(j, m)
+                    }
+                };
+                if ka == 1 {
+                    out.copy_from_slice(below(1));
+                } else if ka == n[a] + 1 {
+                    out.copy_from_slice(below(n[a]));
+                } else {
+                    let (lo, hi) = (below(ka - 1), below(ka));
+                    for ((o, l), h) in out.iter_mut().zip(lo).zip(hi) {
+                        *o = 0.5 * (l + h);
+                    }
                 }
             }
         });
@@ -323,7 +342,13 @@ fn first_bad(
     let plane = |k: usize| {
         (1..=shape[1]).find_map(|j| {
             let s = raw.idx([1, j, k]);
-            raw.data[s..s + shape[0]].iter().copied().find(|&x| bad(x))
+            let row = &raw.data[s..s + shape[0]];
+            // A branch-free pass first: rows are almost always all good.
+            if row.iter().fold(false, |any, &x| any | bad(x)) {
+                row.iter().copied().find(|&x| bad(x))
+            } else {
+                None
+            }
         })
     };
     if parallel {
