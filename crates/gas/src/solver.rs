@@ -1304,6 +1304,47 @@ mod tests {
         }
     }
 
+    /// Face void fractions by hand on a 3 × 2 × 4 grid of distinct ε: the mean of the two cells
+    /// inside, the adjacent cell's value on the boundary; the same by z-planes in parallel.
+    #[test]
+    fn face_voidage_is_the_mean_of_the_two_cells() {
+        let grid = Grid::new([3, 2, 4], [0.0; 3], [0.03, 0.02, 0.04]).unwrap();
+        let mut eps = CellField::filled(&grid, 1.0);
+        let cell = |i: usize, j: usize, k: usize| 0.3 + 0.01 * (i + 3 * j + 6 * k) as f64;
+        for (i, j, k) in
+            (0..4).flat_map(|k| (0..2).flat_map(move |j| (0..3).map(move |i| (i, j, k))))
+        {
+            eps.set(i, j, k, cell(i, j, k));
+        }
+        for parallel in [false, true] {
+            let mut out = FaceFields::zeros(&grid);
+            face_eps(&eps.raw, &mut out, grid.n, parallel);
+            for a in 0..3 {
+                let r = out.raw(a);
+                let hi: [usize; 3] = std::array::from_fn(|b| grid.n[b] + usize::from(b == a));
+                for k in 0..hi[2] {
+                    for j in 0..hi[1] {
+                        for i in 0..hi[0] {
+                            let q = [i, j, k];
+                            let lo = q[a].checked_sub(1).map(|m| {
+                                let mut c = q;
+                                c[a] = m;
+                                cell(c[0], c[1], c[2])
+                            });
+                            let up = (q[a] < grid.n[a]).then(|| cell(i, j, k));
+                            let want = match (lo, up) {
+                                (Some(l), Some(u)) => 0.5 * (l + u),
+                                (Some(x), None) | (None, Some(x)) => x,
+                                (None, None) => unreachable!(),
+                            };
+                            assert_eq!(r.at([i + 1, j + 1, k + 1]), want, "axis {a} face {q:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Rate of change of the grid's total momentum, ρ_g Σ_faces ε_f (u* − uⁿ) V / Δt, produced by
     /// the explicit momentum step of a gas at rest whose inlet faces are already blowing
     /// (p = 0, no drag): the momentum the inlets inject into the momentum equations.
@@ -1311,7 +1352,7 @@ mod tests {
         let grid = s.grid.clone();
         let e = CellField::filled(&grid, eps);
         let zero = FaceFields::zeros(&grid);
-        face_eps(&e.raw, &mut s.w.efn, grid.n);
+        face_eps(&e.raw, &mut s.w.efn, grid.n, false);
         s.apply_boundary_values(t);
         let before = s.vel.clone();
         let dt = 1e-5;

@@ -16,10 +16,23 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 5;
-/// The format before the neighbour list carried per-particle half-skins, still read: its lists
-/// were built with the uniform skin (see [`dem::neighbour::without_half_skins`]).
+pub const FORMAT: u32 = 6;
+/// The oldest format still read. Format 4's neighbour lists were built with one skin for all
+/// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
+/// and 5 hold the coupling's footprint scratch, which is read and dropped.
+const OLDEST_FORMAT: u32 = 4;
 const FORMAT_UNIFORM_SKIN: u32 = 4;
+const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
+
+thread_local! {
+    /// Set while reading a checkpoint of format 4 or 5 ([`footprint_stored`]).
+    static FOOTPRINT_STORED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether the checkpoint being read holds the coupling's footprint (formats 4 and 5).
+pub(crate) fn footprint_stored() -> bool {
+    FOOTPRINT_STORED.with(std::cell::Cell::get)
+}
 /// The binary's version; a checkpoint from another version is refused rather than misread.
 pub const BINARY: &str = env!("CARGO_PKG_VERSION");
 /// Name of the checkpoint in a run directory.
@@ -97,8 +110,8 @@ impl std::fmt::Display for CheckpointError {
             }
             CheckpointError::Format { path, found } => write!(
                 f,
-                "{}: checkpoint format {found}, this binary reads formats \
-                 {FORMAT_UNIFORM_SKIN} and {FORMAT}",
+                "{}: checkpoint format {found}, this binary reads formats {OLDEST_FORMAT} to \
+                 {FORMAT}",
                 path.display()
             ),
             CheckpointError::Binary { path, found } => write!(
@@ -137,7 +150,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         return Err(CheckpointError::NotACheckpoint(p()));
     }
     let found = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if found != FORMAT && found != FORMAT_UNIFORM_SKIN {
+    if !(OLDEST_FORMAT..=FORMAT).contains(&found) {
         return Err(CheckpointError::Format { path: p(), found });
     }
     // The binary version leads the body, so it can be checked before the rest is decoded.
@@ -149,7 +162,12 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             found: binary,
         });
     }
-    let decode = || postcard::from_bytes(&bytes[12..]);
+    let decode = || {
+        FOOTPRINT_STORED.with(|f| f.set(found <= LAST_FORMAT_WITH_FOOTPRINT));
+        let out = postcard::from_bytes(&bytes[12..]);
+        FOOTPRINT_STORED.with(|f| f.set(false));
+        out
+    };
     let decoded = if found == FORMAT_UNIFORM_SKIN {
         dem::neighbour::without_half_skins(decode)
     } else {

@@ -127,26 +127,50 @@ pub struct InitialVoidage {
     pub hi: DVec3,
 }
 
-/// Which cells a particle overlaps along each axis, and the share of its volume in each.
-#[derive(Debug, Default, Serialize, Deserialize)]
+/// Which cells a particle overlaps along each axis, and the share of its volume in each: worked
+/// out from the particle's centre whenever asked. Storing them costs more than computing them
+/// (60 bytes a particle, written once and read twice per gas step, where the arithmetic is a few
+/// segment volumes), so only the particles' order by z-layer is kept. Scratch of one gas step,
+/// not part of a checkpoint.
+#[derive(Debug, Default)]
 struct Footprint {
     /// Most cells a particle spans along one axis.
     span: usize,
-    /// First cell along each axis, and how many cells.
-    first: Vec<[u32; 3]>,
-    count: Vec<[u8; 3]>,
-    /// Shares, `span` per axis per particle: index (3i + a)·span + k.
-    share: Vec<f64>,
+    /// The grid: its low corner, cell widths and their inverses, cells per axis.
+    min: [f64; 3],
+    dx: [f64; 3],
+    inv_dx: [f64; 3],
+    n: [usize; 3],
+    /// First z-layer of each particle.
+    first_z: Vec<u32>,
     /// Particles by the z-layer of their first cell, in slot order within a layer:
     /// `by_layer[layer_start[k]..layer_start[k + 1]]`. Lets the layers of the grid be summed in
-    /// parallel, each in a fixed order. Rebuilt with the footprint, so not part of a checkpoint.
-    #[serde(skip)]
+    /// parallel, each in a fixed order.
     layer_start: Vec<u32>,
-    #[serde(skip)]
     by_layer: Vec<u32>,
     /// Next free place per layer while sorting.
-    #[serde(skip)]
     layer_next: Vec<u32>,
+}
+
+/// The footprint is scratch: nothing is written for it. Checkpoints of formats 4 and 5 stored its
+/// cells and shares (span, first cells, counts, shares), which are read and dropped.
+mod footprint_scratch {
+    use super::Footprint;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(_: &Footprint, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_unit()
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Footprint, D::Error> {
+        if crate::checkpoint::footprint_stored() {
+            type Stored = (usize, Vec<[u32; 3]>, Vec<[u8; 3]>, Vec<f64>);
+            Stored::deserialize(d)?;
+        } else {
+            <()>::deserialize(d)?;
+        }
+        Ok(Footprint::default())
+    }
 }
 
 /// Sums over the grid (physical cells, x fastest).
@@ -165,6 +189,7 @@ struct CellSums {
 pub struct Coupling {
     gas: GasSolver,
     params: CouplingParams,
+    #[serde(with = "footprint_scratch")]
     foot: Footprint,
     sums: CellSums,
     eps_old: CellField,
@@ -230,9 +255,10 @@ pub fn segment_fraction(h: f64, r: f64) -> f64 {
 }
 
 impl Footprint {
-    /// Shares of every particle along each axis: the exact fraction of the sphere between the
-    /// cell's planes ([`segment_fraction`]); the outermost cells take what lies beyond the box,
-    /// so the shares sum to 1 to round-off.
+    /// Takes the grid and sorts the particles by the z-layer of their first cell. The shares
+    /// along each axis are the exact fraction of the sphere between the cell's planes
+    /// ([`segment_fraction`]); the outermost cells take what lies beyond the box, so the shares
+    /// sum to 1 to round-off.
     fn compute(&mut self, grid: &Grid, p: &Particles) {
         let n = p.len();
         let rmax = p.max_radius();
@@ -241,51 +267,29 @@ impl Footprint {
             .max()
             .unwrap_or(1)
             .max(1);
-        let span = self.span;
-        let inv_dx = grid.dx.map(|d| 1.0 / d);
-        self.first.resize(n, [0; 3]);
-        self.count.resize(n, [0; 3]);
-        self.share.resize(3 * span * n, 0.0);
-        (
-            self.first.par_chunks_mut(CHUNK),
-            self.count.par_chunks_mut(CHUNK),
-            self.share.par_chunks_mut(CHUNK * 3 * span),
-        )
-            .into_par_iter()
+        self.min = grid.min;
+        self.dx = grid.dx;
+        self.inv_dx = grid.dx.map(|d| 1.0 / d);
+        self.n = grid.n;
+        let mut first_z = std::mem::take(&mut self.first_z);
+        first_z.resize(n, 0);
+        let this = &*self;
+        first_z
+            .par_chunks_mut(CHUNK)
             .enumerate()
-            .for_each(|(c, (firsts, counts, shares))| {
-                for k in 0..firsts.len() {
+            .for_each(|(c, out)| {
+                for (k, f) in out.iter_mut().enumerate() {
                     let i = c * CHUNK + k;
-                    let (x, r) = (p.pos[i], p.radius[i]);
-                    for a in 0..3 {
-                        let (lo, dx, na) = (grid.min[a], grid.dx[a], grid.n[a]);
-                        // Truncation is the floor here: below the box the index clamps to 0
-                        // anyway (and `as` saturates), and it avoids a libm call per axis.
-                        let cell = |y: f64| (((y - lo) * inv_dx[a]) as usize).min(na - 1);
-                        let (c0, c1) = (cell(x[a] - r), cell(x[a] + r));
-                        let c1 = c1.min(c0 + span - 1);
-                        firsts[k][a] = c0 as u32;
-                        counts[k][a] = (c1 - c0 + 1) as u8;
-                        let out = &mut shares[(3 * k + a) * span..(3 * k + a + 1) * span];
-                        let mut below = 0.0;
-                        for (m, cc) in (c0..=c1).enumerate() {
-                            let top = if cc == c1 {
-                                1.0
-                            } else {
-                                segment_fraction(lo + (cc + 1) as f64 * dx - x[a], r)
-                            };
-                            out[m] = top - below;
-                            below = top;
-                        }
-                    }
+                    *f = this.range(2, p.pos[i].z, p.radius[i]).0 as u32;
                 }
             });
+        self.first_z = first_z;
         // Counting sort by first z-layer (stable).
         let layers = grid.n[2];
         self.layer_start.clear();
         self.layer_start.resize(layers + 1, 0);
-        for f in &self.first {
-            self.layer_start[f[2] as usize + 1] += 1;
+        for &f in &self.first_z {
+            self.layer_start[f as usize + 1] += 1;
         }
         for k in 0..layers {
             self.layer_start[k + 1] += self.layer_start[k];
@@ -293,20 +297,50 @@ impl Footprint {
         self.by_layer.clear();
         self.by_layer.resize(n, 0);
         self.layer_next.clone_from(&self.layer_start);
-        for (i, f) in self.first.iter().enumerate() {
-            let slot = &mut self.layer_next[f[2] as usize];
+        for (i, &f) in self.first_z.iter().enumerate() {
+            let slot = &mut self.layer_next[f as usize];
             self.by_layer[*slot as usize] = i as u32;
             *slot += 1;
         }
     }
 
+    /// First and last cell along axis `a` of a sphere at `x` of radius `r` (at most `span`).
+    #[inline]
+    fn range(&self, a: usize, x: f64, r: f64) -> (usize, usize) {
+        // Truncation is the floor here: below the box the index clamps to 0 anyway (and `as`
+        // saturates), and it avoids a libm call per axis.
+        let cell = |y: f64| (((y - self.min[a]) * self.inv_dx[a]) as usize).min(self.n[a] - 1);
+        let c0 = cell(x - r);
+        (c0, cell(x + r).min(c0 + self.span - 1))
+    }
+
+    /// Share of the sphere in cell `cc` of its `range` along axis `a`: the volume below the
+    /// cell's upper plane less that below its lower one (all of it in the last cell).
+    #[inline]
+    fn share(&self, a: usize, cc: usize, range: (usize, usize), x: f64, r: f64) -> f64 {
+        let below_top = |m: usize| {
+            if m == range.1 {
+                1.0
+            } else {
+                segment_fraction(self.min[a] + (m + 1) as f64 * self.dx[a] - x, r)
+            }
+        };
+        let below_bottom = if cc == range.0 {
+            0.0
+        } else {
+            below_top(cc - 1)
+        };
+        below_top(cc) - below_bottom
+    }
+
     /// Calls `f(cell, volume share)` for every cell particle i overlaps, V_{i,c} = V_p·s_x·s_y·s_z.
     #[inline]
-    fn for_each_cell(&self, i: usize, n: [usize; 3], volume: f64, mut f: impl FnMut(usize, f64)) {
-        let first_z = self.first[i][2] as usize;
-        for kz in first_z..first_z + self.count[i][2] as usize {
-            let base = n[0] * n[1] * kz;
-            self.for_each_cell_in_layer(i, n, volume, kz, |c, w| f(base + c, w));
+    fn for_each_cell(&self, p: &Particles, i: usize, volume: f64, mut f: impl FnMut(usize, f64)) {
+        let (z, r) = (p.pos[i].z, p.radius[i]);
+        let (z0, z1) = self.range(2, z, r);
+        for kz in z0..=z1 {
+            let base = self.n[0] * self.n[1] * kz;
+            self.for_each_cell_in_layer(p, i, volume, kz, |c, w| f(base + c, w));
         }
     }
 
@@ -314,26 +348,24 @@ impl Footprint {
     #[inline]
     fn for_each_cell_in_layer(
         &self,
+        p: &Particles,
         i: usize,
-        n: [usize; 3],
         volume: f64,
         kz: usize,
         mut f: impl FnMut(usize, f64),
     ) {
-        let (first, count, span) = (self.first[i], self.count[i], self.span);
-        let Some(mz) = kz.checked_sub(first[2] as usize) else {
-            return;
-        };
-        if mz >= count[2] as usize {
+        let (x, r) = (p.pos[i], p.radius[i]);
+        let rz = self.range(2, x.z, r);
+        if kz < rz.0 || kz > rz.1 {
             return;
         }
-        let s = |a: usize, m: usize| self.share[(3 * i + a) * span + m];
-        let wz = volume * s(2, mz);
-        for my in 0..count[1] as usize {
-            let wy = wz * s(1, my);
-            let row = n[0] * (first[1] as usize + my);
-            for mx in 0..count[0] as usize {
-                f(row + first[0] as usize + mx, wy * s(0, mx));
+        let wz = volume * self.share(2, kz, rz, x.z, r);
+        let (ry, rx) = (self.range(1, x.y, r), self.range(0, x.x, r));
+        for cy in ry.0..=ry.1 {
+            let wy = wz * self.share(1, cy, ry, x.y, r);
+            let row = self.n[0] * cy;
+            for cx in rx.0..=rx.1 {
+                f(row + cx, wy * self.share(0, cx, rx, x.x, r));
             }
         }
     }
@@ -681,7 +713,7 @@ impl Coupling {
                 for &i in foot.reaching_layer(kz) {
                     let i = i as usize;
                     let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
-                    foot.for_each_cell_in_layer(i, n, vol, kz, |c, w| {
+                    foot.for_each_cell_in_layer(p, i, vol, kz, |c, w| {
                         solid[c] += w;
                         mx[c] += w * v.x;
                         my[c] += w * v.y;
@@ -871,7 +903,7 @@ impl Coupling {
                     let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
                     let mut drag = DVec3::ZERO;
                     let mut pressure = vol * buoyancy;
-                    foot.for_each_cell(i, n, vol, |cell, w| {
+                    foot.for_each_cell(p, i, vol, |cell, w| {
                         for a in 0..3 {
                             drag[a] += w * (bu[a][cell] - b[cell] * v[a]);
                             pressure[a] -= w * dp[a][cell];
@@ -1057,7 +1089,7 @@ pub fn initial_bed_voidage(grid: &Grid, p: &Particles, lo: DVec3, hi: DVec3) -> 
     foot.compute(grid, p);
     let mut solid = vec![0.0; grid.num_cells()];
     for i in 0..p.len() {
-        foot.for_each_cell(i, n, sphere_volume(p.radius[i]), |c, w| solid[c] += w);
+        foot.for_each_cell(p, i, sphere_volume(p.radius[i]), |c, w| solid[c] += w);
     }
     let top = (0..p.len())
         .map(|i| p.pos[i].z + p.radius[i])
