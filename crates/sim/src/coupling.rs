@@ -333,15 +333,48 @@ impl Footprint {
         below_top(cc) - below_bottom
     }
 
+    /// Calls `f(cell, share)` for the cells of `range` along axis `a` in order, each share the
+    /// volume below the cell's upper plane less that below the previous cell's ([`Self::share`]).
+    #[inline]
+    fn for_each_share(
+        &self,
+        a: usize,
+        range: (usize, usize),
+        x: f64,
+        r: f64,
+        mut f: impl FnMut(usize, f64),
+    ) {
+        let mut below = 0.0;
+        for cc in range.0..=range.1 {
+            let top = if cc == range.1 {
+                1.0
+            } else {
+                segment_fraction(self.min[a] + (cc + 1) as f64 * self.dx[a] - x, r)
+            };
+            f(cc, top - below);
+            below = top;
+        }
+    }
+
+    /// `f(cell within the layer, wz·s_y·s_x)` over the x–y cells of a sphere at `x`.
+    #[inline]
+    fn for_each_in_plane(&self, x: DVec3, r: f64, wz: f64, f: &mut impl FnMut(usize, f64)) {
+        let (ry, rx) = (self.range(1, x.y, r), self.range(0, x.x, r));
+        self.for_each_share(1, ry, x.y, r, |cy, sy| {
+            let (wy, row) = (wz * sy, self.n[0] * cy);
+            self.for_each_share(0, rx, x.x, r, |cx, sx| f(row + cx, wy * sx));
+        });
+    }
+
     /// Calls `f(cell, volume share)` for every cell particle i overlaps, V_{i,c} = V_p·s_x·s_y·s_z.
     #[inline]
     fn for_each_cell(&self, p: &Particles, i: usize, volume: f64, mut f: impl FnMut(usize, f64)) {
-        let (z, r) = (p.pos[i].z, p.radius[i]);
-        let (z0, z1) = self.range(2, z, r);
-        for kz in z0..=z1 {
-            let base = self.n[0] * self.n[1] * kz;
-            self.for_each_cell_in_layer(p, i, volume, kz, |c, w| f(base + c, w));
-        }
+        let (x, r) = (p.pos[i], p.radius[i]);
+        let layer = self.n[0] * self.n[1];
+        self.for_each_share(2, self.range(2, x.z, r), x.z, r, |kz, sz| {
+            let base = layer * kz;
+            self.for_each_in_plane(x, r, volume * sz, &mut |c, w| f(base + c, w));
+        });
     }
 
     /// The same for the cells of z-layer `kz` only, with `cell` indexed within the layer.
@@ -359,15 +392,7 @@ impl Footprint {
         if kz < rz.0 || kz > rz.1 {
             return;
         }
-        let wz = volume * self.share(2, kz, rz, x.z, r);
-        let (ry, rx) = (self.range(1, x.y, r), self.range(0, x.x, r));
-        for cy in ry.0..=ry.1 {
-            let wy = wz * self.share(1, cy, ry, x.y, r);
-            let row = self.n[0] * cy;
-            for cx in rx.0..=rx.1 {
-                f(row + cx, wy * self.share(0, cx, rx, x.x, r));
-            }
-        }
+        self.for_each_in_plane(x, r, volume * self.share(2, kz, rz, x.z, r), &mut f);
     }
 
     /// Particles whose footprint may reach z-layer `kz`, in a fixed order.
