@@ -32,7 +32,13 @@ const MAX_GROWTH: f64 = 4.0;
 /// decides when the list is rebuilt, and its half-skin grows from list to list up to the cap.
 const LOOKAHEAD: f64 = 2.0;
 
-/// The half-skin of a particle that moved `moved` since the last build, for base half-skin `h0`:
+/// At most this fraction of the particles, the fastest, get a grown half-skin. Growing a few
+/// pays: they no longer trigger the rebuilds. Growing many does not: in a bed that moves as a
+/// whole (pouring, settling) every particle moves about as far, the next fastest trigger the
+/// rebuild just as soon, and every grown row is longer and searched farther.
+const MAX_FAST_FRACTION: f64 = 1.0 / 64.0;
+
+/// The half-skin of a fast particle that moved `moved` since the last build, for base half-skin `h0`:
 /// h0 while LOOKAHEAD·moved ≤ h0 (the bulk of a bed keeps the uniform skin), else
 /// min(h0 + LOOKAHEAD·moved, MAX_GROWTH·h0). Not finite (a particle gone astray) gives the cap.
 pub fn half_skin(h0: f64, moved: f64) -> f64 {
@@ -223,6 +229,9 @@ pub struct NeighbourList {
     fast_pos: Vec<DVec3>,
     #[serde(skip)]
     fast_grid: CellGrid,
+    /// Scratch of [`NeighbourList::set_half_skins`]: the displacements, partly sorted.
+    #[serde(skip)]
+    moved_scratch: Vec<f64>,
 }
 
 /// One row's search: slots j > i within r_i + r_j + h_i + h_j.
@@ -476,23 +485,40 @@ impl NeighbourList {
         self.builds += 1;
     }
 
-    /// [`half_skin`] of every particle, from how far it moved since the last build (a new
-    /// particle, or the first build: not at all).
+    /// The half-skin of every particle from how far it moved since the last build (a new
+    /// particle, or the first build: not at all): [`half_skin`] for the fastest
+    /// [`MAX_FAST_FRACTION`] of them (those that moved farther than the next fastest), the base
+    /// half-skin for the rest.
     fn set_half_skins(&mut self, pos: &[DVec3], old_of_new: Option<&[u32]>) {
-        let h0 = 0.5 * self.skin;
+        let (n, h0) = (pos.len(), 0.5 * self.skin);
         let old = &self.pos_at_build;
-        self.half_skin.resize(pos.len(), h0);
+        self.half_skin.resize(n, 0.0);
         self.half_skin
             .par_iter_mut()
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, h)| {
+            .for_each(|(i, moved)| {
                 let before = match old_of_new {
                     None => old.get(i),
                     Some(map) => old.get(map[i] as usize),
                 };
-                *h = before.map_or(h0, |&b| half_skin(h0, pos[i].distance(b)));
+                *moved = before.map_or(0.0, |&b| pos[i].distance(b));
             });
+        // The fastest `k` moved farther than the (k + 1)-th largest displacement.
+        let k = (n as f64 * MAX_FAST_FRACTION) as usize;
+        let floor = if k == 0 {
+            f64::INFINITY
+        } else {
+            self.moved_scratch.clone_from(&self.half_skin);
+            *self
+                .moved_scratch
+                .select_nth_unstable_by(n - k - 1, f64::total_cmp)
+                .1
+        };
+        self.half_skin
+            .par_iter_mut()
+            .with_min_len(1024)
+            .for_each(|h| *h = if *h > floor { half_skin(h0, *h) } else { h0 });
     }
 }
 
@@ -661,11 +687,47 @@ mod tests {
                 .collect();
             nl.grid.bin(&moved, DVec3::ZERO, DVec3::splat(0.1), 2.0 * rmax + skin);
             nl.build(&moved, &radius, None);
-            for ((h, a), b) in nl.half_skins().iter().zip(&pos).zip(&moved) {
-                prop_assert_eq!(*h, half_skin(0.5 * skin, a.distance(*b)));
+            let h0 = 0.5 * skin;
+            let grown: Vec<usize> = (0..pos.len()).filter(|&i| nl.half_skins()[i] > h0).collect();
+            prop_assert!(grown.len() as f64 <= pos.len() as f64 * MAX_FAST_FRACTION);
+            for &i in &grown {
+                prop_assert_eq!(nl.half_skins()[i], half_skin(h0, pos[i].distance(moved[i])));
             }
             prop_assert_eq!(listed(&nl), brute(&moved, &radius, nl.half_skins()));
         }
+    }
+
+    /// Only the fastest 1/64 grow their half-skins: of 640 particles (10 may grow), 3 moved 2
+    /// skins, 20 moved 0.4 to 0.59 skins (2·moved above the base half-skin, skin/2), the rest
+    /// nothing. The 3 and the 7 fastest of the 20 grow, by the hand rule; the others keep skin/2.
+    #[test]
+    fn only_the_fastest_grow_their_half_skins() {
+        let skin = 6e-4;
+        let pos: Vec<DVec3> = (0..640)
+            .map(|k| DVec3::new((k % 16) as f64, ((k / 16) % 8) as f64, (k / 128) as f64) * 0.01)
+            .collect();
+        let radius = vec![0.003; 640];
+        let mut nl = NeighbourList::new(skin);
+        nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.2), 0.0066);
+        nl.build(&pos, &radius, None);
+        let moved = |k: usize| match k {
+            0..=2 => 2.0 * skin,
+            3..=22 => (0.4 + 0.01 * (k - 3) as f64) * skin,
+            _ => 0.0,
+        };
+        let new: Vec<DVec3> = (0..640).map(|k| pos[k] + moved(k) * DVec3::X).collect();
+        nl.grid.bin(&new, DVec3::ZERO, DVec3::splat(0.2), 0.0066);
+        nl.build(&new, &radius, None);
+        for k in 0..640 {
+            let want = if k <= 2 || (16..=22).contains(&k) {
+                half_skin(0.5 * skin, new[k].distance(pos[k]))
+            } else {
+                0.5 * skin
+            };
+            assert_eq!(nl.half_skins()[k], want, "particle {k}");
+        }
+        assert!(nl.half_skins()[0] > nl.half_skins()[22]);
+        assert!(nl.half_skins()[22] > 0.5 * skin);
     }
 
     /// A list as written before it carried half-skins (its encoding without the last field) reads
