@@ -352,7 +352,10 @@ fn first_bad(
         })
     };
     if parallel {
-        (1..=shape[2]).into_par_iter().find_map_first(plane)
+        (1..shape[2] + 1)
+            .into_par_iter()
+            .with_min_len(PLANES_PER_TASK)
+            .find_map_first(plane)
     } else {
         (1..=shape[2]).find_map(plane)
     }
@@ -432,6 +435,12 @@ impl Predictor<'_> {
     }
 }
 
+/// Fewest z-planes per parallel task: a plane of the laboratory grid (50 × 5 cells) is a few
+/// microseconds of work, not much more than handing out a task. In the coupled bench, 3 planes
+/// per task gave the pressure iteration 0.71–0.74 s against 0.74–0.77 s for single planes, and 8
+/// gave 0.83–0.90 s (too few tasks to balance two threads).
+const PLANES_PER_TASK: usize = 3;
+
 /// Runs `body(plane_index, plane)` over the z-planes of `data`, in parallel or not; the work per
 /// plane is the same either way, so the result is too.
 fn for_planes<F>(data: &mut [f64], plane: usize, parallel: bool, body: F)
@@ -441,6 +450,7 @@ where
     if parallel {
         data.par_chunks_mut(plane)
             .enumerate()
+            .with_min_len(PLANES_PER_TASK)
             .for_each(|(k, c)| body(k, c));
     } else {
         data.chunks_mut(plane)
@@ -570,6 +580,7 @@ impl Sweep<'_> {
                     .zip(v.par_chunks_mut(vp))
                     .zip(dp.par_chunks_mut(cp))
                     .enumerate()
+                    .with_min_len(PLANES_PER_TASK)
                     .filter(|(k, _)| planes.contains(k))
                     .map(|(k, (((p, u), v), dp))| self.plane_pass(k, colour, p, u, v, dp, w))
                     .reduce(|| 0.0, |a, b| if b > a { b } else { a })
@@ -1192,6 +1203,7 @@ impl GasSolver {
             inv.par_chunks_mut(cst[2])
                 .zip(deps.par_chunks_mut(cst[2]))
                 .enumerate()
+                .with_min_len(PLANES_PER_TASK)
                 .for_each(|(k, x)| body(k, x));
         } else {
             (inv.chunks_mut(cst[2]).zip(deps.chunks_mut(cst[2])))
@@ -1218,8 +1230,9 @@ impl GasSolver {
                 m
             };
             let m = if parallel {
-                (1..=hi[2])
+                (1..hi[2] + 1)
                     .into_par_iter()
+                    .with_min_len(PLANES_PER_TASK)
                     .map(plane)
                     .reduce(|| 0.0, f64::max)
             } else {

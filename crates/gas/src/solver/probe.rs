@@ -236,6 +236,7 @@ impl GasSolver {
         let worst = if self.parallel() {
             (0..n[2])
                 .into_par_iter()
+                .with_min_len(super::PLANES_PER_TASK)
                 .map(plane_rate)
                 .reduce(|| 0.0, f64::max)
         } else {
