@@ -33,6 +33,14 @@ thread_local! {
 pub(crate) fn footprint_stored() -> bool {
     FOOTPRINT_STORED.with(std::cell::Cell::get)
 }
+
+/// Runs `read`, a deserialisation of a checkpoint that holds the footprint.
+pub(crate) fn with_footprint_stored<R>(read: impl FnOnce() -> R) -> R {
+    FOOTPRINT_STORED.with(|f| f.set(true));
+    let out = read();
+    FOOTPRINT_STORED.with(|f| f.set(false));
+    out
+}
 /// The binary's version; a checkpoint from another version is refused rather than misread.
 pub const BINARY: &str = env!("CARGO_PKG_VERSION");
 /// Name of the checkpoint in a run directory.
@@ -163,10 +171,11 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         });
     }
     let decode = || {
-        FOOTPRINT_STORED.with(|f| f.set(found <= LAST_FORMAT_WITH_FOOTPRINT));
-        let out = postcard::from_bytes(&bytes[12..]);
-        FOOTPRINT_STORED.with(|f| f.set(false));
-        out
+        if found <= LAST_FORMAT_WITH_FOOTPRINT {
+            with_footprint_stored(|| postcard::from_bytes(&bytes[12..]))
+        } else {
+            postcard::from_bytes(&bytes[12..])
+        }
     };
     let decoded = if found == FORMAT_UNIFORM_SKIN {
         dem::neighbour::without_half_skins(decode)

@@ -1177,6 +1177,34 @@ fn smooth(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) {
 mod tests {
     use super::*;
 
+    /// The footprint is written as nothing; where a checkpoint of format 4 or 5 stored one (span,
+    /// first cells, counts, shares), it is read past, and what follows reads as written.
+    #[test]
+    fn a_stored_footprint_is_read_past() {
+        #[derive(Serialize, Deserialize)]
+        struct Around {
+            before: u32,
+            #[serde(with = "footprint_scratch")]
+            foot: Footprint,
+            after: f64,
+        }
+        let now = postcard::to_stdvec(&Around {
+            before: 7,
+            foot: Footprint::default(),
+            after: 2.5,
+        })
+        .unwrap();
+        assert_eq!(now, postcard::to_stdvec(&(7u32, 2.5f64)).unwrap());
+        let back: Around = postcard::from_bytes(&now).unwrap();
+        assert_eq!((back.before, back.after), (7, 2.5));
+        let stored = (2usize, vec![[1u32, 2, 3]], vec![[2u8, 1, 2]], vec![0.25; 6]);
+        let old = postcard::to_stdvec(&(7u32, stored, 2.5f64)).unwrap();
+        let back: Around =
+            crate::checkpoint::with_footprint_stored(|| postcard::from_bytes(&old)).unwrap();
+        assert_eq!((back.before, back.after), (7, 2.5));
+        assert!(!crate::checkpoint::footprint_stored());
+    }
+
     /// Spherical segment by hand: V(h)/V = (r+h)²(2r−h)/(4r³).
     #[test]
     fn segment_fraction_hand_values() {
