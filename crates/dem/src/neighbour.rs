@@ -7,7 +7,7 @@
 //! for any thread count.
 //!
 //! Each particle has its own half-skin h_i (Verlet skin = h_i + h_j for a pair). It is the base
-//! skin/2, grown for a particle that moved far over the previous list's life
+//! skin/2, grown for one of the fastest few that moved far over the previous list's life
 //! ([`half_skin`]): in a raceway a few hundred particles in the jet move a hundred times faster
 //! than the bed, and with one skin for all they alone would force a rebuild every few steps. Their
 //! larger half-skins lengthen only their own rows, in the dilute cavity. The list is stale once
@@ -38,9 +38,9 @@ const LOOKAHEAD: f64 = 2.0;
 /// rebuild just as soon, and every grown row is longer and searched farther.
 const MAX_FAST_FRACTION: f64 = 1.0 / 64.0;
 
-/// The half-skin of a fast particle that moved `moved` since the last build, for base half-skin `h0`:
-/// h0 while LOOKAHEAD·moved ≤ h0 (the bulk of a bed keeps the uniform skin), else
-/// min(h0 + LOOKAHEAD·moved, MAX_GROWTH·h0). Not finite (a particle gone astray) gives the cap.
+/// The half-skin of one of the fastest particles ([`MAX_FAST_FRACTION`]) that moved `moved`
+/// since the last build, for base half-skin `h0`: h0 while LOOKAHEAD·moved ≤ h0, else
+/// min(h0 + LOOKAHEAD·moved, MAX_GROWTH·h0); not a number gives the cap.
 pub fn half_skin(h0: f64, moved: f64) -> f64 {
     if LOOKAHEAD * moved <= h0 {
         h0
