@@ -314,23 +314,27 @@ impl Footprint {
         (c0, cell(x + r).min(c0 + self.span - 1))
     }
 
+    /// Fraction of the sphere below the upper plane of cell `m` of its `range` along axis `a`
+    /// (all of it for the last cell).
+    #[inline]
+    fn below_top(&self, a: usize, m: usize, range: (usize, usize), x: f64, r: f64) -> f64 {
+        if m == range.1 {
+            1.0
+        } else {
+            segment_fraction(self.min[a] + (m + 1) as f64 * self.dx[a] - x, r)
+        }
+    }
+
     /// Share of the sphere in cell `cc` of its `range` along axis `a`: the volume below the
-    /// cell's upper plane less that below its lower one (all of it in the last cell).
+    /// cell's upper plane less that below its lower one.
     #[inline]
     fn share(&self, a: usize, cc: usize, range: (usize, usize), x: f64, r: f64) -> f64 {
-        let below_top = |m: usize| {
-            if m == range.1 {
-                1.0
-            } else {
-                segment_fraction(self.min[a] + (m + 1) as f64 * self.dx[a] - x, r)
-            }
-        };
         let below_bottom = if cc == range.0 {
             0.0
         } else {
-            below_top(cc - 1)
+            self.below_top(a, cc - 1, range, x, r)
         };
-        below_top(cc) - below_bottom
+        self.below_top(a, cc, range, x, r) - below_bottom
     }
 
     /// Calls `f(cell, share)` for the cells of `range` along axis `a` in order, each share the
@@ -346,11 +350,7 @@ impl Footprint {
     ) {
         let mut below = 0.0;
         for cc in range.0..=range.1 {
-            let top = if cc == range.1 {
-                1.0
-            } else {
-                segment_fraction(self.min[a] + (cc + 1) as f64 * self.dx[a] - x, r)
-            };
+            let top = self.below_top(a, cc, range, x, r);
             f(cc, top - below);
             below = top;
         }
