@@ -701,20 +701,29 @@ fn prepared_bed_is_reused() {
     let blown = write_scenario("prepared-blown", &checkpointed_column());
     let out = scratch("prepared-blown-run");
     let set = format!("particles.from_checkpoint={}", ck.display());
-    let run = raceway(&[
-        "run",
-        blown.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--set",
-        &set,
-    ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    // A Δt other than the bed's (t_c/50 ≈ 2.6e-6 s), so that the bed's steps and this run's
+    // differ in length.
+    let blow = |out: &Path, end: &str| {
+        let run = raceway(&[
+            "run",
+            blown.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            &set,
+            "--set",
+            "run.dt=2e-6",
+            "--set",
+            end,
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    blow(&out, "run.end_time=0.05");
     let (header, bed_rows) = read_series(&bed_out.join("series.csv"));
     let (_, rows) = read_series(&out.join("series.csv"));
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
@@ -725,6 +734,38 @@ fn prepared_bed_is_reused() {
     }
     assert!(first[col("elastic_energy")] > 0.0, "the bed is in contact");
     assert!(rows.last().unwrap()[col("time")] > 0.049);
+    // The summary counts this run's own steps: 0.03 s at 2e-6 s, not the bed's as well.
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["steps"], 15_000);
+    let gas = &summary["gas"];
+    let per_gas_step = gas["dem_steps_per_gas_step"].as_f64().unwrap();
+    let gas_steps = gas["gas_steps"].as_f64().unwrap();
+    assert!((per_gas_step * gas_steps - 15_000.0).abs() < 1e-6, "{gas}");
+    let bed_summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(bed_out.join("summary.json")).unwrap()).unwrap();
+    let builds = summary["neighbour_builds"].as_u64().unwrap();
+    assert!(builds > 0 && builds < 15_000, "{builds}");
+    assert!(bed_summary["neighbour_builds"].as_u64().unwrap() > 0);
+    // Stopped and resumed, it ends on the same step as uninterrupted, and writes the same rows.
+    let split = scratch("prepared-blown-split");
+    blow(&split, "run.end_time=0.035");
+    let resumed = raceway(&[
+        "resume",
+        split.to_str().unwrap(),
+        "--end-time",
+        "0.05",
+        "--quiet",
+    ]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    assert!(
+        fs::read(out.join("series.csv")).unwrap() == fs::read(split.join("series.csv")).unwrap(),
+        "series.csv differs after resume"
+    );
     // A checkpoint that is not there is bad input naming the key.
     let missing = raceway(&[
         "check",

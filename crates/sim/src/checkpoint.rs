@@ -16,29 +16,32 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 6;
+pub const FORMAT: u32 = 7;
 /// The oldest format still read. Format 4's neighbour lists were built with one skin for all
 /// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
-/// and 5 hold the coupling's footprint scratch, which is read and dropped.
+/// and 5 hold the coupling's footprint scratch, which is read and dropped; formats 4 to 6 lack
+/// the run's start ([`RunStart`]).
 const OLDEST_FORMAT: u32 = 4;
 const FORMAT_UNIFORM_SKIN: u32 = 4;
 const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
+const FIRST_FORMAT_WITH_START: u32 = 7;
 
 thread_local! {
-    /// Set while reading a checkpoint of format 4 or 5 ([`footprint_stored`]).
-    static FOOTPRINT_STORED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    /// The format of the checkpoint being read; [`FORMAT`] outside a read.
+    static READING: std::cell::Cell<u32> = const { std::cell::Cell::new(FORMAT) };
 }
 
 /// Whether the checkpoint being read holds the coupling's footprint (formats 4 and 5).
 pub(crate) fn footprint_stored() -> bool {
-    FOOTPRINT_STORED.with(std::cell::Cell::get)
+    READING.with(std::cell::Cell::get) <= LAST_FORMAT_WITH_FOOTPRINT
 }
 
-/// Runs `read`, a deserialisation of a checkpoint that holds the footprint.
-pub(crate) fn with_footprint_stored<R>(read: impl FnOnce() -> R) -> R {
-    FOOTPRINT_STORED.with(|f| f.set(true));
+/// Runs `read`, a deserialisation of a checkpoint of format `format`, so that the fields that
+/// format lacks or stored differently are read as it wrote them.
+pub(crate) fn reading<R>(format: u32, read: impl FnOnce() -> R) -> R {
+    READING.with(|f| f.set(format));
     let out = read();
-    FOOTPRINT_STORED.with(|f| f.set(false));
+    READING.with(|f| f.set(FORMAT));
     out
 }
 /// The binary's version; a checkpoint from another version is refused rather than misread.
@@ -91,6 +94,40 @@ pub struct LoopState {
     pub sources: crate::sources::Sources,
     /// The ledger at the ends of the efficiency window, where passed.
     pub efficiency: crate::efficiency::Recorder,
+    #[serde(deserialize_with = "start_since_format_7")]
+    pub start: RunStart,
+}
+
+/// Where this run began on the DEM's clock and counters. A run from a prepared bed inherits the
+/// bed's time, steps and neighbour builds; its summary counts its own, and its resume ends on the
+/// step it would have ended on uninterrupted, whatever the bed's Δt.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct RunStart {
+    pub time: f64,
+    pub steps: u64,
+    pub neighbour_builds: u64,
+}
+
+impl RunStart {
+    /// The counters of `system` now.
+    pub fn of(system: &dem::System) -> Self {
+        RunStart {
+            time: system.time(),
+            steps: system.steps(),
+            neighbour_builds: system.neighbour_builds(),
+        }
+    }
+}
+
+/// Formats before 7 do not store the start: it reads as t = 0 with no steps, which is right for
+/// every run but one from a prepared bed (whose counters then include the bed's, as those
+/// formats reported them).
+fn start_since_format_7<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RunStart, D::Error> {
+    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_START {
+        Ok(RunStart::default())
+    } else {
+        RunStart::deserialize(d)
+    }
 }
 
 /// Why a checkpoint could not be read or written.
@@ -170,13 +207,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             found: binary,
         });
     }
-    let decode = || {
-        if found <= LAST_FORMAT_WITH_FOOTPRINT {
-            with_footprint_stored(|| postcard::from_bytes(&bytes[12..]))
-        } else {
-            postcard::from_bytes(&bytes[12..])
-        }
-    };
+    let decode = || reading(found, || postcard::from_bytes(&bytes[12..]));
     let decoded = if found == FORMAT_UNIFORM_SKIN {
         dem::neighbour::without_half_skins(decode)
     } else {
@@ -190,4 +221,48 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
 pub fn read_bed(path: &Path) -> Result<(SystemState, f64), CheckpointError> {
     let ck = read(path)?;
     Ok((ck.system, ck.run.config.skin))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A format before 7 ends without the start: it reads as the start of time, and the bytes
+    /// around it read as written.
+    #[test]
+    fn a_missing_start_reads_as_time_zero() {
+        #[derive(Serialize, Deserialize)]
+        struct Around {
+            before: u32,
+            #[serde(deserialize_with = "start_since_format_7")]
+            start: RunStart,
+            after: f64,
+        }
+        let start = RunStart {
+            time: 0.6,
+            steps: 80_000,
+            neighbour_builds: 900,
+        };
+        let now = postcard::to_stdvec(&Around {
+            before: 7,
+            start,
+            after: 2.5,
+        })
+        .unwrap();
+        let back: Around = postcard::from_bytes(&now).unwrap();
+        assert_eq!((back.before, back.after), (7, 2.5));
+        assert_eq!(
+            (
+                back.start.time,
+                back.start.steps,
+                back.start.neighbour_builds
+            ),
+            (0.6, 80_000, 900)
+        );
+        let old = postcard::to_stdvec(&(7u32, 2.5f64)).unwrap();
+        let back: Around = reading(6, || postcard::from_bytes(&old)).unwrap();
+        assert_eq!((back.before, back.after), (7, 2.5));
+        assert_eq!((back.start.time, back.start.steps), (0.0, 0));
+        assert!(!footprint_stored());
+    }
 }

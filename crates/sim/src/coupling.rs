@@ -1199,8 +1199,7 @@ mod tests {
         assert_eq!((back.before, back.after), (7, 2.5));
         let stored = (2usize, vec![[1u32, 2, 3]], vec![[2u8, 1, 2]], vec![0.25; 6]);
         let old = postcard::to_stdvec(&(7u32, stored, 2.5f64)).unwrap();
-        let back: Around =
-            crate::checkpoint::with_footprint_stored(|| postcard::from_bytes(&old)).unwrap();
+        let back: Around = crate::checkpoint::reading(5, || postcard::from_bytes(&old)).unwrap();
         assert_eq!((back.before, back.after), (7, 2.5));
         assert!(!crate::checkpoint::footprint_stored());
     }

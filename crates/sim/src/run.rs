@@ -1,7 +1,7 @@
 //! The simulation: owns the clock, the output schedules and the stop criteria around the model.
 
 use crate::build::{Derived, Prepared};
-use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState};
+use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState, RunStart};
 use crate::coupling::{Coupling, GasFailure};
 use crate::efficiency::Recorder;
 use crate::output::{write_json, OutputError, Writers};
@@ -64,6 +64,7 @@ impl From<OutputError> for RunError {
 /// What a finished run reports.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// DEM steps of this run (from a prepared bed: from the bed's end; resumed: from the start).
     pub steps: u64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
@@ -123,6 +124,7 @@ struct Simulation {
     /// Wall time of the segments before a resume.
     earlier_wall: f64,
     efficiency: Recorder,
+    start: RunStart,
 }
 
 /// Runs the prepared model to `run.end_time`, writing into `out`. The summary is written even
@@ -153,6 +155,7 @@ pub fn run(
     let o = &sc.output;
     let sim = Simulation {
         initial: system.energy(),
+        start: RunStart::of(&system),
         sc: sc.clone(),
         system,
         coupling,
@@ -200,7 +203,12 @@ pub fn resume(
         )));
     }
     let mut derived = state.derived;
-    derived.steps = (sc.run.end_time / derived.dt).round().max(1.0) as u64;
+    // As `build::prepare` counts them, from where this run began.
+    let start = state.start;
+    derived.steps = start.steps
+        + ((sc.run.end_time - start.time) / derived.dt)
+            .round()
+            .max(1.0) as u64;
     let probes = sc.gas_setup().map(|g| g.probes).unwrap_or_default();
     let writers = Writers::reopen(
         dir,
@@ -230,6 +238,7 @@ pub fn resume(
         stepping: Duration::from_secs_f64(state.stepping_seconds),
         earlier_wall: state.wall_seconds,
         efficiency: state.efficiency,
+        start,
     };
     Ok((sc, sim.drive(progress, stop)?))
 }
@@ -308,7 +317,7 @@ impl Simulation {
             .as_ref()
             .map_or((0.0, 0.0), |c| c.timing().map(|d| d.as_secs_f64()).into());
         let outcome = Outcome {
-            steps: self.system.steps(),
+            steps: self.system.steps() - self.start.steps,
             wall_seconds: self.earlier_wall + started.elapsed().as_secs_f64(),
             particle_steps_per_second: self.particle_steps / self.stepping.as_secs_f64().max(1e-12),
             initial: self.initial,
@@ -323,6 +332,7 @@ impl Simulation {
             &self.derived,
             (&self.system, self.coupling.as_ref()),
             (&outcome, &self.efficiency),
+            self.start,
             failure.as_ref(),
         )?;
         match failure {
@@ -350,6 +360,7 @@ impl Simulation {
             derived: self.derived.clone(),
             sources: self.sources.clone(),
             efficiency: self.efficiency.clone(),
+            start: self.start,
         };
         let ck = CheckpointRef {
             binary: checkpoint::BINARY,
@@ -387,6 +398,7 @@ fn write_summary(
     derived: &Derived,
     (system, coupling): (&dem::System, Option<&Coupling>),
     (o, efficiency): (&Outcome, &Recorder),
+    start: RunStart,
     failure: Option<&RunError>,
 ) -> Result<(), OutputError> {
     let eta = efficiency.report(sc, system, coupling);
@@ -402,7 +414,7 @@ fn write_summary(
         json!({
             "gas_steps": steps,
             "pressure_sweeps_per_gas_step": sweeps as f64 / steps.max(1) as f64,
-            "dem_steps_per_gas_step": system.steps() as f64 / steps.max(1) as f64,
+            "dem_steps_per_gas_step": o.steps as f64 / steps.max(1) as f64,
             "unconverged_gas_steps": c.unconverged_steps(),
             "blast_energy": c.blast_energy(),
             "gas_work": o.last.external_work,
@@ -427,7 +439,7 @@ fn write_summary(
         },
         "particles": system.particles.len(),
         "particles_lost": system.lost(),
-        "neighbour_builds": system.neighbour_builds(),
+        "neighbour_builds": system.neighbour_builds() - start.neighbour_builds,
         "neighbour_pairs": system.pair_count(),
         "memory_bytes_per_particle": system.memory_bytes() as f64 / system.particles.len().max(1) as f64,
         "energy": {
