@@ -144,7 +144,7 @@ struct Footprint {
     /// First z-layer of each particle.
     first_z: Vec<u32>,
     /// Particles by the z-layer of their first cell, in slot order within a layer:
-    /// `by_layer[layer_start[k]..layer_start[k + 1]]`. Lets the layers of the grid be summed in
+    /// `by_layer[layer_start[k]..layer_start[k + 1]]`. Lets runs of `span` layers be summed in
     /// parallel, each in a fixed order.
     layer_start: Vec<u32>,
     by_layer: Vec<u32>,
@@ -325,18 +325,6 @@ impl Footprint {
         }
     }
 
-    /// Share of the sphere in cell `cc` of its `range` along axis `a`: the volume below the
-    /// cell's upper plane less that below its lower one.
-    #[inline]
-    fn share(&self, a: usize, cc: usize, range: (usize, usize), x: f64, r: f64) -> f64 {
-        let below_bottom = if cc == range.0 {
-            0.0
-        } else {
-            self.below_top(a, cc - 1, range, x, r)
-        };
-        self.below_top(a, cc, range, x, r) - below_bottom
-    }
-
     /// Calls `f(cell, share)` for the cells of `range` along axis `a` in order, each share the
     /// volume below the cell's upper plane less that below the previous cell's ([`Self::share`]).
     #[inline]
@@ -377,28 +365,10 @@ impl Footprint {
         });
     }
 
-    /// The same for the cells of z-layer `kz` only, with `cell` indexed within the layer.
-    #[inline]
-    fn for_each_cell_in_layer(
-        &self,
-        p: &Particles,
-        i: usize,
-        volume: f64,
-        kz: usize,
-        mut f: impl FnMut(usize, f64),
-    ) {
-        let (x, r) = (p.pos[i], p.radius[i]);
-        let rz = self.range(2, x.z, r);
-        if kz < rz.0 || kz > rz.1 {
-            return;
-        }
-        self.for_each_in_plane(x, r, volume * self.share(2, kz, rz, x.z, r), &mut f);
-    }
-
-    /// Particles whose footprint may reach z-layer `kz`, in a fixed order.
-    fn reaching_layer(&self, kz: usize) -> &[u32] {
-        let lo = kz.saturating_sub(self.span - 1);
-        &self.by_layer[self.layer_start[lo] as usize..self.layer_start[kz + 1] as usize]
+    /// Particles whose first cell is in z-layer `kz`, in slot order. Their footprints lie in
+    /// layers `kz..kz + span`.
+    fn starting_in_layer(&self, kz: usize) -> &[u32] {
+        &self.by_layer[self.layer_start[kz] as usize..self.layer_start[kz + 1] as usize]
     }
 }
 
@@ -720,32 +690,41 @@ impl Coupling {
         let sums = &mut self.sums;
         let foot = &self.foot;
         let [mx, my, mz] = &mut sums.momentum;
-        // Layer by layer in parallel: each layer's sums have one writer and a fixed order of
-        // particles, whatever the thread count.
+        // Each particle once, with the particles of every `span`-th starting layer in parallel:
+        // their footprints cover disjoint runs of `span` layers, so each cell has one writer at
+        // a time, and it takes its particles in a fixed order (by starting layer in phase order,
+        // then by slot), whatever the thread count.
         let layer = n[0] * n[1];
-        (
-            sums.solid.par_chunks_mut(layer),
-            mx.par_chunks_mut(layer),
-            my.par_chunks_mut(layer),
-            mz.par_chunks_mut(layer),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(kz, (solid, mx, my, mz))| {
-                for x in [&mut *solid, &mut *mx, &mut *my, &mut *mz] {
-                    x.fill(0.0);
-                }
-                for &i in foot.reaching_layer(kz) {
-                    let i = i as usize;
-                    let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
-                    foot.for_each_cell_in_layer(p, i, vol, kz, |c, w| {
-                        solid[c] += w;
-                        mx[c] += w * v.x;
-                        my[c] += w * v.y;
-                        mz[c] += w * v.z;
-                    });
-                }
-            });
+        for x in [&mut sums.solid, &mut *mx, &mut *my, &mut *mz] {
+            x.fill(0.0);
+        }
+        let run = foot.span * layer;
+        for phase in 0..foot.span.min(n[2]) {
+            let from = phase * layer;
+            (
+                sums.solid[from..].par_chunks_mut(run),
+                mx[from..].par_chunks_mut(run),
+                my[from..].par_chunks_mut(run),
+                mz[from..].par_chunks_mut(run),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(m, (solid, mx, my, mz))| {
+                    let kz = phase + m * foot.span;
+                    let base = kz * layer;
+                    for &i in foot.starting_in_layer(kz) {
+                        let i = i as usize;
+                        let (v, vol) = (p.vel[i], sphere_volume(p.radius[i]));
+                        foot.for_each_cell(p, i, vol, |c, w| {
+                            let c = c - base;
+                            solid[c] += w;
+                            mx[c] += w * v.x;
+                            my[c] += w * v.y;
+                            mz[c] += w * v.z;
+                        });
+                    }
+                });
+        }
         // ε from the (optionally smoothed) solid volume, clamped.
         let vc = grid.cell_volume();
         sums.scratch.copy_from_slice(&sums.solid);
