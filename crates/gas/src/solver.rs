@@ -3,6 +3,7 @@
 //! out in the crate documentation.
 
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, TuyereFlow};
 use crate::grid::{other_axes, CellField, FaceField, FaceFields, Grid, Raw, X, Y, Z};
@@ -126,6 +127,39 @@ struct TuyereSetup {
     front: [usize; 3],
 }
 
+thread_local! {
+    /// Set while reading a solver that stored the sweep's δp ([`with_sweep_dp_stored`]).
+    static SWEEP_DP_STORED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `read`, a deserialisation of a solver written when the pressure sweep kept a δp field per
+/// cell for a separate pass over the w faces (raceway checkpoint formats up to 7). That field is
+/// read and dropped: the sweep now corrects the w faces as it goes.
+pub fn with_sweep_dp_stored<R>(read: impl FnOnce() -> R) -> R {
+    SWEEP_DP_STORED.with(|f| f.set(true));
+    let out = read();
+    SWEEP_DP_STORED.with(|f| f.set(false));
+    out
+}
+
+mod dropped_dp {
+    use crate::grid::CellField;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(_: &(), s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_unit()
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<(), D::Error> {
+        if super::SWEEP_DP_STORED.with(std::cell::Cell::get) {
+            CellField::deserialize(d)?;
+        } else {
+            <()>::deserialize(d)?;
+        }
+        Ok(())
+    }
+}
+
 /// Scratch fields reused every step.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct Work {
@@ -144,8 +178,10 @@ struct Work {
     inv: CellField,
     /// (εⁿ⁺¹ − εⁿ)/Δt per cell.
     deps: CellField,
-    /// δp of the colour being swept, kept for the w pass.
-    dp: CellField,
+    /// Nothing: a solver written when the sweep kept its δp per cell (raceway checkpoint formats
+    /// up to 7) is read past that field ([`with_sweep_dp_stored`]).
+    #[serde(with = "dropped_dp")]
+    dropped_dp: (),
     /// Per boundary face: the jet momentum or inflow of each face cell, and the tuyere's velocity
     /// corrections. Refilled where used, so not part of a checkpoint.
     #[serde(skip)]
@@ -462,11 +498,11 @@ where
 /// Everything a pressure sweep reads besides the velocities.
 ///
 /// A red-black sweep visits the cells of one colour, then the other. Cells of one colour share no
-/// face, so within a colour the order of the cells does not matter: the sweep is done z-plane by
-/// z-plane ([`Sweep::plane_pass`]: D, δp, p, u and v in place, all stored in the plane's own
-/// slices), then the w faces between the planes get their one update each
-/// ([`Sweep::w_pass`]). The sequential and the parallel path run these same functions on the same
-/// values, so they agree bit for bit.
+/// face, so within a colour the order of the cells does not matter, and each face is read and
+/// corrected by exactly one cell of the colour. The sweep runs z-plane by z-plane
+/// ([`Sweep::plane_pass`]): D, δp, p, u and v in the plane's own slices, and the w faces below and
+/// above each cell in the shared w field ([`SharedFaces`]). The sequential and the parallel path
+/// run this same function on the same values, so they agree bit for bit.
 struct Sweep<'a> {
     n: [usize; 3],
     deps: &'a [f64],
@@ -480,10 +516,32 @@ struct Sweep<'a> {
     inv_dx: [f64; 3],
 }
 
-/// The index range of w-plane `k` in a w array with strides `fst[2]`.
-fn fz_plane(fst: [[usize; 3]; 3], k: usize) -> std::ops::Range<usize> {
-    let p = fst[2][2];
-    k * p..(k + 1) * p
+/// The w faces, written by the plane tasks of one colour at once. A w face lies between the cells
+/// below and above it, which have opposite colours: in a colour pass one cell alone reads and
+/// corrects it, so no two tasks touch the same face. Relaxed atomics make that a matter of
+/// correct numbers, not of memory safety; on x86-64 they are plain loads and stores.
+struct SharedFaces<'a>(&'a [AtomicU64]);
+
+impl<'a> SharedFaces<'a> {
+    fn new(w: &'a mut [f64]) -> Self {
+        const {
+            assert!(std::mem::size_of::<f64>() == std::mem::size_of::<AtomicU64>());
+            assert!(std::mem::align_of::<f64>() == std::mem::align_of::<AtomicU64>());
+        }
+        // SAFETY: same size and alignment (checked above), every bit pattern is valid for both,
+        // and the exclusive borrow of `w` is held for the lifetime of the atomic view.
+        SharedFaces(unsafe { &*(w as *mut [f64] as *const [AtomicU64]) })
+    }
+
+    #[inline]
+    fn get(&self, i: usize) -> f64 {
+        f64::from_bits(self.0[i].load(Ordering::Relaxed))
+    }
+
+    #[inline]
+    fn add(&self, i: usize, x: f64) {
+        self.0[i].store((self.get(i) + x).to_bits(), Ordering::Relaxed);
+    }
 }
 
 impl Sweep<'_> {
@@ -494,23 +552,19 @@ impl Sweep<'_> {
     }
 
     /// The cells of `colour` in plane `k`: D = (εⁿ⁺¹ − εⁿ)/Δt + Σ_a (ε_f u_f|₊ − ε_f u_f|₋)/Δx_a,
-    /// δp = −D·ω/(∂D/∂p), p += δp, u and v faces corrected; δp is kept for [`Sweep::w_pass`].
-    /// `p`, `u`, `v`, `dp` are plane k's slices, `w` the whole (read-only) w field.
-    /// Returns max|D| of the plane.
-    #[allow(clippy::too_many_arguments)]
+    /// δp = −D·ω/(∂D/∂p), p += δp, and the six faces corrected. `p`, `u`, `v` are plane k's
+    /// slices, `w` the whole w field. Returns max|D| of the plane.
     fn plane_pass(
         &self,
         k: usize,
         colour: usize,
         p: &mut [f64],
-        u: &mut [f64],
-        v: &mut [f64],
-        dp: &mut [f64],
-        w: &[f64],
+        [u, v]: [&mut [f64]; 2],
+        w: &SharedFaces,
     ) -> f64 {
         let (cs, [fx, fy, fz]) = (self.cst, self.fst);
         let [ex, ey, ez] = self.efn;
-        let [cx, cy, _] = self.coef;
+        let [cx, cy, cz] = self.coef;
         let (ox, oy) = (fx[2] * k, fy[2] * k);
         let mut maxd = 0.0;
         for j in 1..=self.n[1] {
@@ -525,88 +579,54 @@ impl Sweep<'_> {
                 let mut d = self.deps[c];
                 d += (ex[ox + xr] * u[xr] - ex[ox + xl] * u[xl]) * self.inv_dx[0];
                 d += (ey[oy + yr] * v[yr] - ey[oy + yl] * v[yl]) * self.inv_dx[1];
-                d += (ez[wr] * w[wr] - ez[wl] * w[wl]) * self.inv_dx[2];
+                d += (ez[wr] * w.get(wr) - ez[wl] * w.get(wl)) * self.inv_dx[2];
                 maxd = max_abs(maxd, d);
                 let delta = -d * self.inv[c];
-                dp[cl] = delta;
                 p[cl] += delta;
                 u[xr] += cx[ox + xr] * delta;
                 u[xl] -= cx[ox + xl] * delta;
                 v[yr] += cy[oy + yr] * delta;
                 v[yl] -= cy[oy + yl] * delta;
+                w.add(wr, cz[wr] * delta);
+                w.add(wl, -(cz[wl] * delta));
                 i += 2;
             }
         }
         maxd
     }
 
-    /// The w faces of w-plane `k` (between cell planes k − 1 and k): the one update each gets from
-    /// the cell of `colour` below (+) or above (−) it. `dp` is the whole δp field.
-    fn w_pass(&self, k: usize, colour: usize, w: &mut [f64], dp: &[f64]) {
-        let (cs, fz, cz) = (self.cst, self.fst[2], &self.coef[2][fz_plane(self.fst, k)]);
-        let n = self.n;
-        for j in 1..=n[1] {
-            let (f0, c0) = (fz[1] * j, cs[1] * j + cs[2] * k);
-            // Faces whose lower cell (i, j, k − 1) has the colour: (i + j + k − 1) even ⇔ colour.
-            if k >= 2 {
-                let mut i = Sweep::first_i(j, k - 1, colour);
-                while i <= n[0] {
-                    w[f0 + i] += cz[f0 + i] * dp[c0 + i - cs[2]];
-                    i += 2;
-                }
-            }
-            // Faces whose upper cell (i, j, k) has the colour.
-            if k <= n[2] {
-                let mut i = Sweep::first_i(j, k, colour);
-                while i <= n[0] {
-                    w[f0 + i] -= cz[f0 + i] * dp[c0 + i];
-                    i += 2;
-                }
-            }
-        }
-    }
-
     /// One red-black sweep over the whole grid; returns max|D|.
-    fn sweep(&self, p: &mut [f64], vel: [&mut [f64]; 3], dp: &mut [f64], parallel: bool) -> f64 {
+    fn sweep(&self, p: &mut [f64], vel: [&mut [f64]; 3], parallel: bool) -> f64 {
         let [u, v, w] = vel;
-        let (cp, up, vp, wp) = (self.cst[2], self.fst[0][2], self.fst[1][2], self.fst[2][2]);
+        let (cp, up, vp) = (self.cst[2], self.fst[0][2], self.fst[1][2]);
         let planes = 1..=self.n[2];
+        let w = SharedFaces::new(w);
         let mut maxd = 0.0;
         for colour in 0..2 {
             let m = if parallel {
-                let w = &*w;
                 p.par_chunks_mut(cp)
                     .zip(u.par_chunks_mut(up))
                     .zip(v.par_chunks_mut(vp))
-                    .zip(dp.par_chunks_mut(cp))
                     .enumerate()
                     .with_min_len(PLANES_PER_TASK)
                     .filter(|(k, _)| planes.contains(k))
-                    .map(|(k, (((p, u), v), dp))| self.plane_pass(k, colour, p, u, v, dp, w))
+                    .map(|(k, ((p, u), v))| self.plane_pass(k, colour, p, [u, v], &w))
                     .reduce(|| 0.0, |a, b| if b > a { b } else { a })
             } else {
                 let mut m = 0.0;
-                for (k, (((p, u), v), dp)) in p
+                for (k, ((p, u), v)) in p
                     .chunks_mut(cp)
                     .zip(u.chunks_mut(up))
                     .zip(v.chunks_mut(vp))
-                    .zip(dp.chunks_mut(cp))
                     .enumerate()
                     .filter(|(k, _)| planes.contains(k))
                 {
-                    let d = self.plane_pass(k, colour, p, u, v, dp, w);
+                    let d = self.plane_pass(k, colour, p, [u, v], &w);
                     m = if d > m { d } else { m };
                 }
                 m
             };
             maxd = max_abs(maxd, m);
-            let w_planes = 1..=self.n[2] + 1;
-            let dp = &*dp;
-            for_planes(w, wp, parallel, |k, plane| {
-                if w_planes.contains(&k) {
-                    self.w_pass(k, colour, plane, dp);
-                }
-            });
         }
         maxd
     }
@@ -762,7 +782,7 @@ impl GasSolver {
             coef: zeros.clone(),
             inv: CellField::zeros(&grid),
             deps: CellField::zeros(&grid),
-            dp: CellField::zeros(&grid),
+            dropped_dp: (),
             face_values: Vec::new(),
             corrections: Vec::new(),
         };
@@ -1271,7 +1291,6 @@ impl GasSolver {
         };
         let FaceFields { x, y, z } = &mut self.vel;
         let p = &mut self.p.raw.data;
-        let dp = &mut self.w.dp.raw.data;
         while report.iterations < self.params.max_iterations {
             report.iterations += 1;
             let vel = [
@@ -1279,7 +1298,7 @@ impl GasSolver {
                 &mut y.raw.data[..],
                 &mut z.raw.data[..],
             ];
-            report.max_divergence = sweep.sweep(p, vel, dp, parallel);
+            report.max_divergence = sweep.sweep(p, vel, parallel);
             if report.max_divergence <= threshold {
                 report.converged = true;
                 break;
@@ -1319,6 +1338,31 @@ mod tests {
 
     /// Face void fractions by hand on a 3 × 2 × 4 grid of distinct ε: the mean of the two cells
     /// inside, the adjacent cell's value on the boundary; the same by z-planes in parallel.
+    /// The sweep's δp is written as nothing; where an older solver stored it (a cell field), it
+    /// is read past, and what follows reads as written.
+    #[test]
+    fn a_stored_sweep_dp_is_read_past() {
+        #[derive(serde::Serialize, serde::Deserialize)]
+        struct Around {
+            before: u32,
+            #[serde(with = "dropped_dp")]
+            dp: (),
+            after: f64,
+        }
+        let now = postcard::to_stdvec(&Around {
+            before: 7,
+            dp: (),
+            after: 2.5,
+        })
+        .unwrap();
+        assert_eq!(now, postcard::to_stdvec(&(7u32, 2.5f64)).unwrap());
+        let grid = Grid::new([3, 2, 2], [0.0; 3], [0.03, 0.02, 0.02]).unwrap();
+        let old = postcard::to_stdvec(&(7u32, CellField::zeros(&grid), 2.5f64)).unwrap();
+        let back: Around = with_sweep_dp_stored(|| postcard::from_bytes(&old)).unwrap();
+        assert_eq!((back.before, back.after), (7, 2.5));
+        assert!(!SWEEP_DP_STORED.with(std::cell::Cell::get));
+    }
+
     #[test]
     fn face_voidage_is_the_mean_of_the_two_cells() {
         let grid = Grid::new([3, 2, 4], [0.0; 3], [0.03, 0.02, 0.04]).unwrap();

@@ -16,15 +16,17 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 7;
+pub const FORMAT: u32 = 8;
 /// The oldest format still read. Format 4's neighbour lists were built with one skin for all
 /// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
 /// and 5 hold the coupling's footprint scratch, which is read and dropped; formats 4 to 6 lack
-/// the run's start ([`RunStart`]).
+/// the run's start ([`RunStart`]); formats 4 to 7 hold the pressure sweep's δp scratch
+/// ([`gas::with_sweep_dp_stored`]).
 const OLDEST_FORMAT: u32 = 4;
 const FORMAT_UNIFORM_SKIN: u32 = 4;
 const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
 const FIRST_FORMAT_WITH_START: u32 = 7;
+const LAST_FORMAT_WITH_SWEEP_DP: u32 = 7;
 
 thread_local! {
     /// The format of the checkpoint being read; [`FORMAT`] outside a read.
@@ -207,7 +209,14 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             found: binary,
         });
     }
-    let decode = || reading(found, || postcard::from_bytes(&bytes[12..]));
+    let read = || reading(found, || postcard::from_bytes(&bytes[12..]));
+    let decode = || {
+        if found <= LAST_FORMAT_WITH_SWEEP_DP {
+            gas::with_sweep_dp_stored(read)
+        } else {
+            read()
+        }
+    };
     let decoded = if found == FORMAT_UNIFORM_SKIN {
         dem::neighbour::without_half_skins(decode)
     } else {
