@@ -51,6 +51,7 @@ use gas::{drag, BoxFace, CellField, FaceBc, FaceFields, GasError, GasSolver, Gri
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 /// Most DEM steps in one gas step, so that the void fraction moves little per gas step even where
@@ -148,8 +149,8 @@ struct Footprint {
     /// parallel, each in a fixed order.
     layer_start: Vec<u32>,
     by_layer: Vec<u32>,
-    /// Next free place per layer while sorting.
-    layer_next: Vec<u32>,
+    /// Per particle chunk and layer: the count, then the next free place while sorting.
+    chunk_counts: Vec<u32>,
 }
 
 /// The footprint is scratch: nothing is written for it. Checkpoints of formats 4 and 5 stored its
@@ -202,7 +203,7 @@ pub struct Coupling {
     pending: Option<InitialVoidage>,
     /// Solid volume of the fixed beds per cell, m³.
     fixed: Vec<f64>,
-    /// B_c = β/(1−ε) per cell, frozen over the gas step.
+    /// B_c = β/(1−ε) per cell, frozen over the gas step (0 where the cell holds no solid).
     cell_b: Vec<f64>,
     /// Per face (flat, per axis): the drag's C_f and W_f (the gas loses C_f u_f − W_f), and the
     /// fixed beds' part of C_f.
@@ -284,24 +285,49 @@ impl Footprint {
                 }
             });
         self.first_z = first_z;
-        // Counting sort by first z-layer (stable).
+        // Counting sort by first z-layer (stable), in parallel by chunks of particles: each
+        // chunk counts its particles per layer, and places them from its own offsets, which
+        // follow from the counts of the layers below and of the chunks before it.
         let layers = grid.n[2];
+        let chunks = n.div_ceil(CHUNK);
+        let mut counts = std::mem::take(&mut self.chunk_counts);
+        counts.clear();
+        counts.resize(chunks * layers, 0);
+        counts
+            .par_chunks_mut(layers)
+            .zip(self.first_z.par_chunks(CHUNK))
+            .for_each(|(count, first)| {
+                for &f in first {
+                    count[f as usize] += 1;
+                }
+            });
         self.layer_start.clear();
         self.layer_start.resize(layers + 1, 0);
-        for &f in &self.first_z {
-            self.layer_start[f as usize + 1] += 1;
-        }
+        let mut next = 0;
         for k in 0..layers {
-            self.layer_start[k + 1] += self.layer_start[k];
+            self.layer_start[k] = next;
+            for c in 0..chunks {
+                let m = counts[c * layers + k];
+                counts[c * layers + k] = next;
+                next += m;
+            }
         }
+        self.layer_start[layers] = next;
         self.by_layer.clear();
         self.by_layer.resize(n, 0);
-        self.layer_next.clone_from(&self.layer_start);
-        for (i, &f) in self.first_z.iter().enumerate() {
-            let slot = &mut self.layer_next[f as usize];
-            self.by_layer[*slot as usize] = i as u32;
-            *slot += 1;
-        }
+        let slots = SlotWriter::new(&mut self.by_layer);
+        counts
+            .par_chunks_mut(layers)
+            .zip(self.first_z.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (offset, first))| {
+                for (k, &f) in first.iter().enumerate() {
+                    let slot = &mut offset[f as usize];
+                    slots.set(*slot as usize, (c * CHUNK + k) as u32);
+                    *slot += 1;
+                }
+            });
+        self.chunk_counts = counts;
     }
 
     /// First and last cell along axis `a` of a sphere at `x` of radius `r` (at most `span`).
@@ -369,6 +395,28 @@ impl Footprint {
     /// layers `kz..kz + span`.
     fn starting_in_layer(&self, kz: usize) -> &[u32] {
         &self.by_layer[self.layer_start[kz] as usize..self.layer_start[kz + 1] as usize]
+    }
+}
+
+/// `by_layer`, written by the particle chunks of the sort at once: each writes the places that
+/// its offsets reserved for it, so no two write the same entry. Relaxed atomics make that a
+/// matter of correct numbers, not of memory safety; on x86-64 they are plain stores.
+struct SlotWriter<'a>(&'a [AtomicU32]);
+
+impl<'a> SlotWriter<'a> {
+    fn new(slots: &'a mut [u32]) -> Self {
+        const {
+            assert!(std::mem::size_of::<u32>() == std::mem::size_of::<AtomicU32>());
+            assert!(std::mem::align_of::<u32>() == std::mem::align_of::<AtomicU32>());
+        }
+        // SAFETY: same size and alignment (checked above), every bit pattern is valid for both,
+        // and the exclusive borrow of `slots` is held for the lifetime of the atomic view.
+        SlotWriter(unsafe { &*(slots as *mut [u32] as *const [AtomicU32]) })
+    }
+
+    #[inline]
+    fn set(&self, i: usize, v: u32) {
+        self.0[i].store(v, Ordering::Relaxed);
     }
 }
 
@@ -772,6 +820,11 @@ impl Coupling {
                     for i in 0..n[0] {
                         let c = flat(n, i, j, k);
                         let (e, solid) = (eps[c], solid[c] + fixed[c]);
+                        // No solid, no drag: B_c only ever multiplies the solid of its cell.
+                        if solid == 0.0 {
+                            out[i + n[0] * j] = 0.0;
+                            continue;
+                        }
                         let mut slip2 = 0.0;
                         for a in 0..3 {
                             let mut hi = [i, j, k];
@@ -779,11 +832,7 @@ impl Coupling {
                             let superficial = 0.5
                                 * (flux[a][flat(fs[a], i, j, k)]
                                     + flux[a][flat(fs[a], hi[0], hi[1], hi[2])]);
-                            let vs = if solid > 0.0 {
-                                momentum[a][c] / solid
-                            } else {
-                                0.0
-                            };
+                            let vs = momentum[a][c] / solid;
                             slip2 += (superficial / e - vs).powi(2);
                         }
                         let re = drag::reynolds(e, slip2.sqrt(), &props, d_p);
