@@ -165,14 +165,15 @@ mod dropped_dp {
 struct Work {
     /// uⁿ with its ghosts.
     old: FaceFields,
-    /// εⁿ_f uⁿ_f, the volume fluxes that carry momentum.
+    /// εⁿ_f uⁿ_f, the volume fluxes that carry momentum; then, in the pressure iteration, the
+    /// εⁿ⁺¹_f u_f that it corrects.
     flux: FaceFields,
     /// εⁿ at faces.
     efo: FaceFields,
     /// εⁿ⁺¹ at faces.
     efn: FaceFields,
-    /// ∂u_f/∂p of the pressure iteration: m·Δt/(ρ_g Δx (1 + ΔtK_f)), m = 1 interior,
-    /// 2 outlet, 0 for prescribed faces.
+    /// ∂(ε_f u_f)/∂p of the pressure iteration: εⁿ⁺¹_f·m·Δt/(ρ_g Δx (1 + ΔtK_f)), m = 1
+    /// interior, 2 outlet, 0 for prescribed faces.
     coef: FaceFields,
     /// ω/(∂D/∂p) per cell (0 where no face can move).
     inv: CellField,
@@ -507,7 +508,6 @@ struct Sweep<'a> {
     n: [usize; 3],
     deps: &'a [f64],
     inv: &'a [f64],
-    efn: [&'a [f64]; 3],
     coef: [&'a [f64]; 3],
     /// Strides of the cell arrays.
     cst: [usize; 3],
@@ -552,8 +552,9 @@ impl Sweep<'_> {
     }
 
     /// The cells of `colour` in plane `k`: D = (εⁿ⁺¹ − εⁿ)/Δt + Σ_a (ε_f u_f|₊ − ε_f u_f|₋)/Δx_a,
-    /// δp = −D·ω/(∂D/∂p), p += δp, and the six faces corrected. `p`, `u`, `v` are plane k's
-    /// slices, `w` the whole w field. Returns max|D| of the plane.
+    /// δp = −D·ω/(∂D/∂p), p += δp, and the six faces' fluxes ε_f u_f corrected. `p`, `u`, `v`
+    /// are plane k's slices of p and of the fluxes, `w` the whole w flux. Returns max|D| of the
+    /// plane.
     fn plane_pass(
         &self,
         k: usize,
@@ -563,7 +564,6 @@ impl Sweep<'_> {
         w: &SharedFaces,
     ) -> f64 {
         let (cs, [fx, fy, fz]) = (self.cst, self.fst);
-        let [ex, ey, ez] = self.efn;
         let [cx, cy, cz] = self.coef;
         let (ox, oy) = (fx[2] * k, fy[2] * k);
         let mut maxd = 0.0;
@@ -577,9 +577,9 @@ impl Sweep<'_> {
                 let wl = i + fz[1] * j + fz[2] * k;
                 let wr = wl + fz[2];
                 let mut d = self.deps[c];
-                d += (ex[ox + xr] * u[xr] - ex[ox + xl] * u[xl]) * self.inv_dx[0];
-                d += (ey[oy + yr] * v[yr] - ey[oy + yl] * v[yl]) * self.inv_dx[1];
-                d += (ez[wr] * w.get(wr) - ez[wl] * w.get(wl)) * self.inv_dx[2];
+                d += (u[xr] - u[xl]) * self.inv_dx[0];
+                d += (v[yr] - v[yl]) * self.inv_dx[1];
+                d += (w.get(wr) - w.get(wl)) * self.inv_dx[2];
                 maxd = max_abs(maxd, d);
                 let delta = -d * self.inv[c];
                 p[cl] += delta;
@@ -1175,7 +1175,7 @@ impl GasSolver {
             // The computed faces: lo..=hi along a, every cell across.
             let first: [usize; 3] = std::array::from_fn(|b| if b == a { lo } else { 1 });
             let last: [usize; 3] = std::array::from_fn(|b| if b == a { hi } else { n[b] });
-            let k = drag_k.raw(a);
+            let (k, e) = (drag_k.raw(a), self.w.efn.raw(a));
             let dx = self.grid.dx[a];
             let coef = self.w.coef.raw_mut(a);
             let st = coef.st;
@@ -1189,14 +1189,15 @@ impl GasSolver {
                         let ka = [i, j, kz][a];
                         let f = i + st[1] * j;
                         let m = if ka == 1 || ka == n[a] + 1 { 2.0 } else { 1.0 };
-                        plane[f] = m * dt / (rho * dx * (1.0 + dt * k.data[f + st[2] * kz]));
+                        let g = f + st[2] * kz;
+                        plane[f] = e.data[g] * (m * dt / (rho * dx * (1.0 + dt * k.data[g])));
                     }
                 }
             });
         }
         let inv_dx = self.grid.dx.map(|d| 1.0 / d);
         let omega = self.params.omega;
-        let (efn, coef) = (self.w.efn.raws(), self.w.coef.raws());
+        let coef = self.w.coef.raws();
         let cst = self.p.raw.st;
         let (inv, deps) = (&mut self.w.inv.raw.data, &mut self.w.deps.raw.data);
         let body = |kk: usize, (inv, deps): (&mut [f64], &mut [f64])| {
@@ -1210,9 +1211,9 @@ impl GasSolver {
                     let ci = c + cst[2] * kk;
                     let mut diag = 0.0;
                     for (a, inv) in inv_dx.iter().enumerate() {
-                        let (e, cf) = (efn[a], coef[a]);
-                        let (l, r) = (e.idx(p), e.idx(plus(p, a)));
-                        diag += (e.data[r] * cf.data[r] + e.data[l] * cf.data[l]) * inv;
+                        let cf = coef[a];
+                        let (l, r) = (cf.idx(p), cf.idx(plus(p, a)));
+                        diag += (cf.data[r] + cf.data[l]) * inv;
                     }
                     inv[c] = if diag > 0.0 { omega / diag } else { 0.0 };
                     deps[c] = (eps_new.raw.data[ci] - eps_old.raw.data[ci]) / dt;
@@ -1269,11 +1270,6 @@ impl GasSolver {
             n,
             deps: &self.w.deps.raw.data,
             inv: &self.w.inv.raw.data,
-            efn: [
-                &self.w.efn.x.raw.data,
-                &self.w.efn.y.raw.data,
-                &self.w.efn.z.raw.data,
-            ],
             coef: [
                 &self.w.coef.x.raw.data,
                 &self.w.coef.y.raw.data,
@@ -1289,7 +1285,19 @@ impl GasSolver {
             max_divergence: f64::INFINITY,
             threshold,
         };
-        let FaceFields { x, y, z } = &mut self.vel;
+        // The iteration corrects the fluxes ε_f u_f, so that D is their plain difference.
+        for a in 0..3 {
+            let (e, u) = (self.w.efn.raw(a), self.vel.raw(a));
+            let f = self.w.flux.raw_mut(a);
+            let plane = f.st[2];
+            for_planes(&mut f.data, plane, parallel, |k, f| {
+                let range = k * plane..(k + 1) * plane;
+                for ((f, e), u) in f.iter_mut().zip(&e.data[range.clone()]).zip(&u.data[range]) {
+                    *f = e * u;
+                }
+            });
+        }
+        let FaceFields { x, y, z } = &mut self.w.flux;
         let p = &mut self.p.raw.data;
         while report.iterations < self.params.max_iterations {
             report.iterations += 1;
@@ -1303,6 +1311,25 @@ impl GasSolver {
                 report.converged = true;
                 break;
             }
+        }
+        // Back to velocities, on the faces the iteration moved.
+        for a in 0..3 {
+            let (e, f, c) = (self.w.efn.raw(a), self.w.flux.raw(a), self.w.coef.raw(a));
+            let u = self.vel.raw_mut(a);
+            let plane = u.st[2];
+            for_planes(&mut u.data, plane, parallel, |k, u| {
+                let range = k * plane..(k + 1) * plane;
+                let (e, f, c) = (
+                    &e.data[range.clone()],
+                    &f.data[range.clone()],
+                    &c.data[range],
+                );
+                for (i, u) in u.iter_mut().enumerate() {
+                    if c[i] != 0.0 {
+                        *u = f[i] / e[i];
+                    }
+                }
+            });
         }
         report
     }
