@@ -334,8 +334,9 @@ impl Footprint {
     #[inline]
     fn range(&self, a: usize, x: f64, r: f64) -> (usize, usize) {
         // Truncation is the floor here: below the box the index clamps to 0 anyway (and `as`
-        // saturates), and it avoids a libm call per axis.
-        let cell = |y: f64| (((y - self.min[a]) * self.inv_dx[a]) as usize).min(self.n[a] - 1);
+        // saturates), and it avoids a libm call per axis; to i64, as a single conversion.
+        let last = self.n[a] as i64 - 1;
+        let cell = |y: f64| (((y - self.min[a]) * self.inv_dx[a]) as i64).clamp(0, last) as usize;
         let c0 = cell(x - r);
         (c0, cell(x + r).min(c0 + self.span - 1))
     }
@@ -370,24 +371,18 @@ impl Footprint {
         }
     }
 
-    /// `f(cell within the layer, wz·s_y·s_x)` over the x–y cells of a sphere at `x`.
-    #[inline]
-    fn for_each_in_plane(&self, x: DVec3, r: f64, wz: f64, f: &mut impl FnMut(usize, f64)) {
-        let (ry, rx) = (self.range(1, x.y, r), self.range(0, x.x, r));
-        self.for_each_share(1, ry, x.y, r, |cy, sy| {
-            let (wy, row) = (wz * sy, self.n[0] * cy);
-            self.for_each_share(0, rx, x.x, r, |cx, sx| f(row + cx, wy * sx));
-        });
-    }
-
     /// Calls `f(cell, volume share)` for every cell particle i overlaps, V_{i,c} = V_p·s_x·s_y·s_z.
     #[inline]
     fn for_each_cell(&self, p: &Particles, i: usize, volume: f64, mut f: impl FnMut(usize, f64)) {
         let (x, r) = (p.pos[i], p.radius[i]);
         let layer = self.n[0] * self.n[1];
+        let (rx, ry) = (self.range(0, x.x, r), self.range(1, x.y, r));
         self.for_each_share(2, self.range(2, x.z, r), x.z, r, |kz, sz| {
-            let base = layer * kz;
-            self.for_each_in_plane(x, r, volume * sz, &mut |c, w| f(base + c, w));
+            let wz = volume * sz;
+            self.for_each_share(1, ry, x.y, r, |cy, sy| {
+                let (wy, row) = (wz * sy, layer * kz + self.n[0] * cy);
+                self.for_each_share(0, rx, x.x, r, |cx, sx| f(row + cx, wy * sx));
+            });
         });
     }
 
