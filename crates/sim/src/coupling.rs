@@ -1227,6 +1227,49 @@ mod tests {
         assert!(!crate::checkpoint::footprint_stored());
     }
 
+    /// The parallel counting sort gives the stable order by first z-layer, on any thread
+    /// count, over several chunks of particles and layers left empty.
+    #[test]
+    fn particles_sorted_by_first_layer() {
+        let grid = Grid::new([4, 2, 9], [0.0; 3], [0.04, 0.02, 0.09]).unwrap();
+        let mut p = Particles::default();
+        for i in 0..(3 * CHUNK + 17) {
+            let t = i as f64;
+            p.push(dem::NewParticle {
+                id: i as u64,
+                pos: DVec3::new(
+                    0.04 * (0.37 * t).sin().abs(),
+                    0.01,
+                    0.01 + 0.05 * (0.61 * t).cos().abs(),
+                ),
+                vel: DVec3::ZERO,
+                omega: DVec3::ZERO,
+                diameter: 0.003,
+                density: 1000.0,
+            });
+        }
+        let mut want: Vec<u32> = (0..p.len() as u32).collect();
+        let first = |i: u32| {
+            let z = p.pos[i as usize].z - p.radius[i as usize];
+            (z / 0.01).floor().max(0.0) as usize
+        };
+        want.sort_by_key(|&i| first(i));
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut foot = Footprint::default();
+            pool.install(|| foot.compute(&grid, &p));
+            assert_eq!(foot.by_layer, want, "{threads} threads");
+            for k in 0..9 {
+                let starting = foot.starting_in_layer(k);
+                assert!(starting.iter().all(|&i| first(i) == k), "layer {k}");
+            }
+            assert!(foot.starting_in_layer(7).is_empty());
+        }
+    }
+
     /// Spherical segment by hand: V(h)/V = (r+h)²(2r−h)/(4r³).
     #[test]
     fn segment_fraction_hand_values() {
