@@ -159,8 +159,7 @@ fn run_writes_the_contract_outputs() {
         "time,id,x,y,z,vx,vy,vz,wx,wy,wz"
     );
     assert_eq!(tracks.lines().count(), 1 + 21);
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(&out);
     for key in [
         "steps",
         "dt",
@@ -406,6 +405,27 @@ position = [0.025, 0.025, 0.03]
 /// When the inlet of [`GAS_COLUMN`] starts, s.
 const GAS_COLUMN_START: f64 = 0.01;
 
+/// A run directory's `summary.json`.
+fn read_summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// `raceway resume DIR --end-time END`, which must succeed.
+fn resume_to(dir: &Path, end: &str) {
+    let resumed = raceway(&[
+        "resume",
+        dir.to_str().unwrap(),
+        "--end-time",
+        end,
+        "--quiet",
+    ]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+}
+
 /// `series.csv` as its header and rows of numbers (every field must parse).
 fn read_series(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = fs::read_to_string(path).unwrap();
@@ -521,8 +541,7 @@ fn gas_run_writes_the_gas_outputs() {
     assert_eq!(listed, expected, "{pvd}");
 
     // summary.json: the gas object and the split of the wall time.
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(&out);
     let gas_steps = summary["gas"]["gas_steps"].as_u64();
     assert!(gas_steps.is_some_and(|n| n > 0), "{}", summary["gas"]);
     let timing = &summary["timing"];
@@ -607,18 +626,7 @@ fn resume_continues_row_for_row() {
     let mut series = fs::read_to_string(split.join("series.csv")).unwrap();
     series.push_str("0.026,1,2,3\n");
     fs::write(split.join("series.csv"), series).unwrap();
-    let resumed = raceway(&[
-        "resume",
-        split.to_str().unwrap(),
-        "--end-time",
-        "0.05",
-        "--quiet",
-    ]);
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
-    );
+    resume_to(&split, "0.05");
     for file in [
         "series.csv",
         "tracks.csv",
@@ -632,8 +640,7 @@ fn resume_continues_row_for_row() {
             "{file} differs after resume"
         );
     }
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(split.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(&split);
     assert_eq!(summary["status"], "completed");
 }
 
@@ -735,33 +742,20 @@ fn prepared_bed_is_reused() {
     assert!(first[col("elastic_energy")] > 0.0, "the bed is in contact");
     assert!(rows.last().unwrap()[col("time")] > 0.049);
     // The summary counts this run's own steps: 0.03 s at 2e-6 s, not the bed's as well.
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_summary(&out);
     assert_eq!(summary["steps"], 15_000);
     let gas = &summary["gas"];
     let per_gas_step = gas["dem_steps_per_gas_step"].as_f64().unwrap();
     let gas_steps = gas["gas_steps"].as_f64().unwrap();
     assert!((per_gas_step * gas_steps - 15_000.0).abs() < 1e-6, "{gas}");
-    let bed_summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(bed_out.join("summary.json")).unwrap()).unwrap();
+    let bed_summary = read_summary(&bed_out);
     let builds = summary["neighbour_builds"].as_u64().unwrap();
     assert!(builds > 0 && builds < 15_000, "{builds}");
     assert!(bed_summary["neighbour_builds"].as_u64().unwrap() > 0);
     // Stopped and resumed, it ends on the same step as uninterrupted, and writes the same rows.
     let split = scratch("prepared-blown-split");
     blow(&split, "run.end_time=0.035");
-    let resumed = raceway(&[
-        "resume",
-        split.to_str().unwrap(),
-        "--end-time",
-        "0.05",
-        "--quiet",
-    ]);
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
-    );
+    resume_to(&split, "0.05");
     assert!(
         fs::read(out.join("series.csv")).unwrap() == fs::read(split.join("series.csv")).unwrap(),
         "series.csv differs after resume"
