@@ -17,7 +17,8 @@
 //! own particles, gas and Δt, so the laboratory case itself is measured in the state it has
 //! reached (a packed bed at full blast, or a developed raceway). The DEM-only twin is the same
 //! particles with the gas forces set to zero. Each side then takes `RACEWAY_BENCH_STEPS` steps
-//! (default 800), in alternating chunks. `RACEWAY_SKIN=F` rebuilds both neighbour lists with a
+//! (default 800), in alternating chunks; `RACEWAY_BENCH_REPEATS=N` measures N such windows, each
+//! from the checkpoint afresh, and reports the median ratio. `RACEWAY_SKIN=F` rebuilds both neighbour lists with a
 //! Verlet skin of F diameters (the run's is 0.1), to weigh rebuilds against longer lists.
 //! `RACEWAY_COURANT=C` sets the gas Courant number: a checkpoint carries the numerical parameters
 //! of the binary that wrote it.
@@ -253,8 +254,32 @@ fn main() {
     );
 }
 
-/// DEM-only against coupled from the state of a coupled run's checkpoint, `steps` each.
+/// DEM-only against coupled from the state of a coupled run's checkpoint, `steps` each, as
+/// many times as `RACEWAY_BENCH_REPEATS` says (default 1), each from the checkpoint afresh. This
+/// VM's speed drifts by tens of percent from run to run, mostly on the DEM side, so one window
+/// says little about the ratio; the median of several does.
 fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
+    let repeats: usize = std::env::var("RACEWAY_BENCH_REPEATS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
+        .max(1);
+    let mut ratios: Vec<f64> = (0..repeats).map(|_| window(path, steps, threads)).collect();
+    if repeats > 1 {
+        ratios.sort_by(f64::total_cmp);
+        let listed: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
+        println!();
+        println!(
+            "coupled / DEM-only over {repeats} windows: median {:.3}, mean {:.3} ({})",
+            0.5 * (ratios[(repeats - 1) / 2] + ratios[repeats / 2]),
+            ratios.iter().sum::<f64>() / repeats as f64,
+            listed.join(", ")
+        );
+    }
+}
+
+/// One window of [`from_checkpoint`]; prints its table and returns coupled / DEM-only.
+fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
     let ck = sim::checkpoint::read(path).unwrap_or_else(|e| panic!("{e}"));
     let mut coupling = ck
         .coupling
@@ -313,10 +338,8 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
         rate(coupled.total),
         coupled.spread(n)
     );
-    println!(
-        "| coupled / DEM-only | {:.3} |",
-        dem.total.as_secs_f64() / total_s
-    );
+    let ratio = dem.total.as_secs_f64() / total_s;
+    println!("| coupled / DEM-only | {ratio:.3} |");
     println!(
         "| coupled: DEM, coupling, SOLA, s | {:.3}, {coupling_s:.3}, {sola_s:.3} |",
         total_s - coupling_s - sola_s
@@ -335,6 +358,7 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
         dem_sys.neighbour_builds() - builds0[0],
         sys.neighbour_builds() - builds0[1]
     );
+    ratio
 }
 
 /// `steps` DEM-only steps and as many coupled ones, in [`CHUNKS`] alternating chunks, so that a
