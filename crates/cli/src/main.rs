@@ -28,7 +28,7 @@ enum Command {
     /// Run a scenario and write its outputs.
     Run {
         scenario: PathBuf,
-        /// Output directory (default: runs/<scenario name>).
+        /// Output directory (default: runs/NAME, NAME the scenario file's stem).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Override a scalar key by its dotted path, e.g. run.end_time=0.5.

@@ -38,7 +38,7 @@ const LOOKAHEAD: f64 = 2.0;
 /// rebuild just as soon, and every grown row is longer and searched farther.
 const MAX_FAST_FRACTION: f64 = 1.0 / 64.0;
 
-/// The half-skin of one of the fastest particles ([`MAX_FAST_FRACTION`]) that moved `moved`
+/// The half-skin of one of the fastest particles (`MAX_FAST_FRACTION`) that moved `moved`
 /// since the last build, for base half-skin `h0`: h0 while LOOKAHEAD·moved ≤ h0, else
 /// min(h0 + LOOKAHEAD·moved, MAX_GROWTH·h0); not a number gives the cap.
 pub fn half_skin(h0: f64, moved: f64) -> f64 {

@@ -353,7 +353,7 @@ impl Footprint {
     }
 
     /// Calls `f(cell, share)` for the cells of `range` along axis `a` in order, each share the
-    /// volume below the cell's upper plane less that below the previous cell's ([`Self::share`]).
+    /// volume below the cell's upper plane less that below the previous cell's.
     #[inline]
     fn for_each_share(
         &self,
@@ -533,7 +533,7 @@ impl Coupling {
         &self.eps_old
     }
 
-    /// Cumulative blast energy of the inlets, J (paper eq. 18; see [`Coupling::step_gas`]).
+    /// Cumulative blast energy of the inlets, J (paper eq. 18; see `Coupling::step_gas`).
     pub fn blast_energy(&self) -> f64 {
         self.blast_energy
     }
@@ -1007,7 +1007,7 @@ impl Coupling {
 
     /// Gauge pressure at `point`, Pa: the gas solver's interpolation, extended across the
     /// half-cell in front of an inflow face with that face's pressure gradient
-    /// ([`Coupling::inflow_gradients`]), so that a probe on the face reads the inlet pressure.
+    /// (`Coupling::inflow_gradients`), so that a probe on the face reads the inlet pressure.
     pub fn pressure_at(&self, point: [f64; 3]) -> f64 {
         let grid = self.gas.grid();
         let n = grid.n;
