@@ -95,7 +95,9 @@
 //! ```
 //!
 //! m_f = 1 on interior faces, 2 on outlet faces (the outlet ghost pressure 2p_out − p_c moves with
-//! p_c), 0 on prescribed faces. Without drag this is SOLA's δp = −ωρ_g D/(Δt Σ(ε₊ + ε₋)/Δx²); with
+//! p_c), 0 on prescribed faces. The code iterates on the fluxes F_f = ε_fⁿ⁺¹u_f with the
+//! coefficients ε_fⁿ⁺¹c_f, the same iteration with D a plain difference of the F_f, and divides by
+//! ε_fⁿ⁺¹ once at the end on the faces it moved. Without drag this is SOLA's δp = −ωρ_g D/(Δt Σ(ε₊ + ε₋)/Δx²); with
 //! the factor 1/(1 + ΔtK) in both the correction and the denominator the iteration converges at
 //! any drag. The converged state satisfies step 1 with pⁿ⁺¹ in place of pⁿ: the pressure is
 //! implicit. The iteration stops when max|D| ≤ tolerance·U_ref/Δx_min, with
@@ -162,7 +164,8 @@
 //! The SOLA iteration is Gauss–Seidel and so sequential by nature. It is done in red-black
 //! (checkerboard) order: cells of one colour share no face, so within a colour the order does not
 //! matter, and each colour is swept z-plane by z-plane, in parallel or not, with the same
-//! arithmetic. The predictor writes each face from old values only. Results are therefore bit
+//! arithmetic. Each face has one cell of the colour, so the plane tasks also correct the z-faces
+//! between planes as they go, each touched by one task. The predictor writes each face from old values only. Results are therefore bit
 //! for bit the same for any rayon thread count (tested with 1 and 4 threads, which exercises both
 //! paths). Measured on a 2-core machine (`benches/sola.rs`): a sweep costs about 12 ns per cell
 //! and the rest of a step (predictor, face ε, coefficients, checks) about 130 ns per cell; a step
