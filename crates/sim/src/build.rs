@@ -131,7 +131,7 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
             ),
         ));
     }
-    let steps = steps0 + ((sc.run.end_time - t0) / dt).round().max(1.0) as u64;
+    let steps = last_step((t0, steps0), sc.run.end_time, dt);
     let setup = sc.gas_setup();
     let (gas_cells, gas_cell_size) = match &setup {
         Some(g) => (Some(g.grid.n), Some(g.grid.dx)),
@@ -328,4 +328,10 @@ fn initial_particles(sc: &Scenario) -> Result<Vec<NewParticle>, ScenarioError> {
         }));
     }
     Ok(out)
+}
+
+/// The step a run that began at `(time, steps)` ends on: the last within half a step of
+/// `end_time`, and at least one step on.
+pub(crate) fn last_step((time, steps): (f64, u64), end_time: f64, dt: f64) -> u64 {
+    steps + ((end_time - time) / dt).round().max(1.0) as u64
 }

@@ -205,10 +205,7 @@ pub fn resume(
     let mut derived = state.derived;
     // As `build::prepare` counts them, from where this run began.
     let start = state.start;
-    derived.steps = start.steps
-        + ((sc.run.end_time - start.time) / derived.dt)
-            .round()
-            .max(1.0) as u64;
+    derived.steps = crate::build::last_step((start.time, start.steps), sc.run.end_time, derived.dt);
     let probes = sc.gas_setup().map(|g| g.probes).unwrap_or_default();
     let writers = Writers::reopen(
         dir,
