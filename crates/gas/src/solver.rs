@@ -533,15 +533,21 @@ impl<'a> SharedFaces<'a> {
         SharedFaces(unsafe { &*(w as *mut [f64] as *const [AtomicU64]) })
     }
 
+    /// The `len` faces from `from`.
     #[inline]
-    fn get(&self, i: usize) -> f64 {
-        f64::from_bits(self.0[i].load(Ordering::Relaxed))
+    fn row(&self, from: usize, len: usize) -> &'a [AtomicU64] {
+        &self.0[from..from + len]
     }
+}
 
-    #[inline]
-    fn add(&self, i: usize, x: f64) {
-        self.0[i].store((self.get(i) + x).to_bits(), Ordering::Relaxed);
-    }
+#[inline]
+fn load(w: &AtomicU64) -> f64 {
+    f64::from_bits(w.load(Ordering::Relaxed))
+}
+
+#[inline]
+fn add(w: &AtomicU64, x: f64) {
+    w.store((load(w) + x).to_bits(), Ordering::Relaxed);
 }
 
 impl Sweep<'_> {
@@ -565,30 +571,44 @@ impl Sweep<'_> {
     ) -> f64 {
         let (cs, [fx, fy, fz]) = (self.cst, self.fst);
         let [cx, cy, cz] = self.coef;
-        let (ox, oy) = (fx[2] * k, fy[2] * k);
+        let n0 = self.n[0];
+        // Row by row, each array sliced to the row's faces or cells (padded 0..=n0 + 1), so
+        // that the loop indexes them by i alone.
+        let len = n0 + 2;
+        let [idx, idy, idz] = self.inv_dx;
         let mut maxd = 0.0;
         for j in 1..=self.n[1] {
+            let c0 = cs[1] * j;
+            let (deps, inv) = (
+                &self.deps[c0 + cs[2] * k..][..len],
+                &self.inv[c0 + cs[2] * k..][..len],
+            );
+            let p = &mut p[c0..][..len];
+            let x0 = fx[1] * j;
+            let (u, cx) = (&mut u[x0..][..len], &cx[fx[2] * k + x0..][..len]);
+            let y0 = fy[1] * j;
+            let (v_lo, v_hi) = v.split_at_mut(y0 + fy[1]);
+            let (v_lo, v_hi) = (&mut v_lo[y0..], &mut v_hi[..len]);
+            let y0 = fy[2] * k + y0;
+            let (cy_lo, cy_hi) = (&cy[y0..][..len], &cy[y0 + fy[1]..][..len]);
+            let z0 = fz[1] * j + fz[2] * k;
+            let (w_lo, w_hi) = (w.row(z0, len), w.row(z0 + fz[2], len));
+            let (cz_lo, cz_hi) = (&cz[z0..][..len], &cz[z0 + fz[2]..][..len]);
             let mut i = Self::first_i(j, k, colour);
-            while i <= self.n[0] {
-                let cl = i + cs[1] * j;
-                let c = cl + cs[2] * k;
-                let (xl, yl) = (i + fx[1] * j, i + fy[1] * j);
-                let (xr, yr) = (xl + 1, yl + fy[1]);
-                let wl = i + fz[1] * j + fz[2] * k;
-                let wr = wl + fz[2];
-                let mut d = self.deps[c];
-                d += (u[xr] - u[xl]) * self.inv_dx[0];
-                d += (v[yr] - v[yl]) * self.inv_dx[1];
-                d += (w.get(wr) - w.get(wl)) * self.inv_dx[2];
+            while i <= n0 {
+                let mut d = deps[i];
+                d += (u[i + 1] - u[i]) * idx;
+                d += (v_hi[i] - v_lo[i]) * idy;
+                d += (load(&w_hi[i]) - load(&w_lo[i])) * idz;
                 maxd = max_abs(maxd, d);
-                let delta = -d * self.inv[c];
-                p[cl] += delta;
-                u[xr] += cx[ox + xr] * delta;
-                u[xl] -= cx[ox + xl] * delta;
-                v[yr] += cy[oy + yr] * delta;
-                v[yl] -= cy[oy + yl] * delta;
-                w.add(wr, cz[wr] * delta);
-                w.add(wl, -(cz[wl] * delta));
+                let delta = -d * inv[i];
+                p[i] += delta;
+                u[i + 1] += cx[i + 1] * delta;
+                u[i] -= cx[i] * delta;
+                v_hi[i] += cy_hi[i] * delta;
+                v_lo[i] -= cy_lo[i] * delta;
+                add(&w_hi[i], cz_hi[i] * delta);
+                add(&w_lo[i], -(cz_lo[i] * delta));
                 i += 2;
             }
         }
