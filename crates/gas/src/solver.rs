@@ -426,49 +426,79 @@ impl Predictor<'_> {
         donor(m, u.data[i], u.data[i + s], self.alpha)
     }
 
-    /// ∇·(εu u_a) at face `p`, the donor-cell advection of εu_a (flat-index form of
-    /// [`Predictor::axial`] and the two edge fluxes per transverse axis). `i` is the face's index.
-    #[inline]
-    fn advection(&self, p: [usize; 3], i: usize) -> f64 {
+    /// The predicted velocity (crate docs, "momentum predictor") on the faces `i0..=i1` of the
+    /// x-row (j, k), into `out[i]`. The advection is the donor-cell ∇·(εu u_a): the axial fluxes
+    /// through the cells above and below the face ([`Predictor::axial`]), and per transverse axis
+    /// b the fluxes through the edges above and below it. Each array is sliced once per row at
+    /// the offsets the stencil reads, so that the loop indexes by i alone.
+    fn predict_row(&self, j: usize, k: usize, (i0, i1): (usize, usize), out: &mut [f64]) {
         let a = self.a;
-        let (fa, u) = (&self.flux[a].data, &self.old[a].data);
-        let sa = self.old[a].st;
-        let s = sa[a];
-        let al = self.alpha;
-        let hi = donor(0.5 * (fa[i] + fa[i + s]), u[i], u[i + s], al);
-        let lo = donor(0.5 * (fa[i - s] + fa[i]), u[i - s], u[i], al);
-        let mut adv = (hi - lo) * self.inv_dx[a];
-        for b in 0..3 {
-            if b == a {
-                continue;
-            }
-            // The b-faces of cells p − e_a and p, below (at p) and above (at p + e_b) the edge.
-            let fb = &self.flux[b];
-            let sb = fb.st;
-            let dn = fb.idx(p);
-            let up = dn + sb[b];
-            let m_up = 0.5 * (fb.data[up - sb[a]] + fb.data[up]);
-            let m_dn = 0.5 * (fb.data[dn - sb[a]] + fb.data[dn]);
-            let t = sa[b];
-            let g_up = donor(m_up, u[i], u[i + t], al);
-            let g_dn = donor(m_dn, u[i - t], u[i], al);
-            adv += (g_up - g_dn) * self.inv_dx[b];
+        let len = i1 + 1;
+        fn row(d: &[f64], from: usize, len: usize) -> &[f64] {
+            &d[from..from + len]
         }
-        adv
-    }
-
-    /// The predicted velocity at face `p` (crate docs, "momentum predictor").
-    #[inline]
-    fn predict(&self, p: [usize; 3]) -> f64 {
-        let a = self.a;
-        let i = self.old[a].idx(p);
-        let ic = self.p.idx(p);
-        let kf = self.k.data[i];
-        let grad = (self.p.data[ic] - self.p.data[ic - self.p.st[a]]) * self.inv_dx[a];
-        let inertia = (self.efo.data[i] * self.old[a].data[i] - self.dt * self.advection(p, i))
-            / self.efn.data[i];
-        (inertia - self.dt * grad / self.rho + self.dt * kf * self.vs.data[i])
-            / (1.0 + self.dt * kf)
+        let (ua, al) = (self.old[a], self.alpha);
+        let (sa, u) = (ua.st, &ua.data);
+        let base = ua.idx([0, j, k]);
+        let s = sa[a];
+        let (u0, u_up, u_dn) = (
+            row(u, base, len),
+            row(u, base + s, len),
+            row(u, base - s, len),
+        );
+        let fa = &self.flux[a].data;
+        let (f0, f_up, f_dn) = (
+            row(fa, base, len),
+            row(fa, base + s, len),
+            row(fa, base - s, len),
+        );
+        let (efo, efn) = (
+            row(&self.efo.data, base, len),
+            row(&self.efn.data, base, len),
+        );
+        let (kf, vs) = (row(&self.k.data, base, len), row(&self.vs.data, base, len));
+        let pc = self.p.idx([0, j, k]);
+        let (p0, p_dn) = (
+            row(&self.p.data, pc, len),
+            row(&self.p.data, pc - self.p.st[a], len),
+        );
+        // Per transverse axis b: the b-faces beside the edges above (at the face's position +
+        // e_b) and below (at its position), and u beyond those edges.
+        let across = other_axes(a);
+        let edges = [across.0, across.1].map(|b| {
+            let fb = self.flux[b];
+            let sb = fb.st;
+            let dn = fb.idx([0, j, k]);
+            let up = dn + sb[b];
+            let t = sa[b];
+            let d = &fb.data;
+            (
+                [
+                    row(d, up - sb[a], len),
+                    row(d, up, len),
+                    row(d, dn - sb[a], len),
+                    row(d, dn, len),
+                ],
+                [row(u, base + t, len), row(u, base - t, len)],
+                self.inv_dx[b],
+            )
+        });
+        for i in i0..=i1 {
+            let hi = donor(0.5 * (f0[i] + f_up[i]), u0[i], u_up[i], al);
+            let lo = donor(0.5 * (f_dn[i] + f0[i]), u_dn[i], u0[i], al);
+            let mut adv = (hi - lo) * self.inv_dx[a];
+            for ([fu_a, fu, fd_a, fd], [u_b_up, u_b_dn], inv) in &edges {
+                let m_up = 0.5 * (fu_a[i] + fu[i]);
+                let m_dn = 0.5 * (fd_a[i] + fd[i]);
+                let g_up = donor(m_up, u0[i], u_b_up[i], al);
+                let g_dn = donor(m_dn, u_b_dn[i], u0[i], al);
+                adv += (g_up - g_dn) * inv;
+            }
+            let grad = (p0[i] - p_dn[i]) * self.inv_dx[a];
+            let inertia = (efo[i] * u0[i] - self.dt * adv) / efn[i];
+            out[i] = (inertia - self.dt * grad / self.rho + self.dt * kf[i] * vs[i])
+                / (1.0 + self.dt * kf[i]);
+        }
     }
 }
 
@@ -1055,9 +1085,8 @@ impl GasSolver {
                         return;
                     }
                     for j in lo_p[1]..=hi_p[1] {
-                        for i in lo_p[0]..=hi_p[0] {
-                            plane[i + d0 * j] = pred.predict([i, j, k]);
-                        }
+                        let out = &mut plane[d0 * j..d0 * (j + 1)];
+                        pred.predict_row(j, k, (lo_p[0], hi_p[0]), out);
                     }
                 });
             }
