@@ -599,10 +599,13 @@ fn checkpointed_column() -> String {
 }
 
 /// A run stopped half-way and resumed writes the same files, row for row and byte for byte, as
-/// one never stopped; rows written after the checkpoint (a crash) are dropped on resume.
+/// one never stopped; rows written after the checkpoint (a crash) are dropped on resume. Two gas
+/// steps per exchange, so that the exchange interval's state is carried too.
 #[test]
 fn resume_continues_row_for_row() {
-    let path = write_scenario("resume", &checkpointed_column());
+    let text =
+        checkpointed_column().replace("cells = [5, 5, 20]", "cells = [5, 5, 20]\nsubsteps = 2");
+    let path = write_scenario("resume", &text);
     let whole = scratch("resume-whole");
     let split = scratch("resume-split");
     let p = path.to_str().unwrap();

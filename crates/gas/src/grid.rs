@@ -291,6 +291,21 @@ impl<L: Location> Field<L> {
         self.raw.set(p, value);
     }
 
+    /// Sets every entry, ghosts included, to a + s(b − a): the linear interpolation from `a`
+    /// (s = 0) to `b` (s = 1). Exactly `a` at s = 0.
+    ///
+    /// # Panics
+    /// If `a` or `b` is for another grid.
+    pub fn lerp(&mut self, a: &Self, b: &Self, s: f64) {
+        assert!(
+            a.n == self.n && b.n == self.n,
+            "lerp between fields of other grids"
+        );
+        for ((x, a), b) in self.raw.data.iter_mut().zip(&a.raw.data).zip(&b.raw.data) {
+            *x = a + s * (b - a);
+        }
+    }
+
     /// Sets every entry, ghosts included.
     pub fn fill(&mut self, value: f64) {
         self.raw.data.iter_mut().for_each(|x| *x = value);

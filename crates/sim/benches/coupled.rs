@@ -20,8 +20,9 @@
 //! (default 800), in alternating chunks; `RACEWAY_BENCH_REPEATS=N` measures N such windows, each
 //! from the checkpoint afresh, and reports the median ratio. `RACEWAY_SKIN=F` rebuilds both neighbour lists with a
 //! Verlet skin of F diameters (the run's is 0.1), to weigh rebuilds against longer lists.
-//! `RACEWAY_COURANT=C` sets the gas Courant number: a checkpoint carries the numerical parameters
-//! of the binary that wrote it.
+//! `RACEWAY_COURANT=C` sets the gas Courant number and `RACEWAY_SUBSTEPS=M` the gas steps per
+//! exchange with the particles: a checkpoint carries the numerical parameters of the run that
+//! wrote it. `RACEWAY_BENCH_GAS_STEPS=G` times the gas step alone instead ([`gas_only`]).
 //!
 //! Sequence (without a checkpoint):
 //! 1. two identical beds (the fill is seeded, the DEM deterministic): the lower 0.23 m filled
@@ -114,7 +115,11 @@ fn main() {
             .ok()
             .and_then(|s| s.parse().ok())
             .unwrap_or(800);
-        from_checkpoint(std::path::Path::new(&path), steps, threads);
+        let path = std::path::Path::new(&path);
+        match std::env::var("RACEWAY_BENCH_GAS_STEPS").ok() {
+            Some(g) => gas_only(path, g.parse().expect("RACEWAY_BENCH_GAS_STEPS: a count")),
+            None => from_checkpoint(path, steps, threads),
+        }
         return;
     }
     let bed = parse_str("coupled-bench.toml", BED, &[]).unwrap_or_else(|e| panic!("{e}"));
@@ -151,6 +156,7 @@ fn main() {
         min_voidage: g.min_voidage,
         smoothing: g.smoothing,
         max_unconverged_steps: g.max_unconverged_steps,
+        substeps: g.substeps,
         gravity: with_gas.domain.gravity.into(),
     };
     let mut coupling = Coupling::new(solver, params, &mut sys);
@@ -303,6 +309,12 @@ fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
             .set_sola_params(params)
             .unwrap_or_else(|e| panic!("RACEWAY_COURANT: {e}"));
     }
+    if let Some(m) = std::env::var("RACEWAY_SUBSTEPS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        coupling.set_substeps(m);
+    }
     let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
     let mut sys: dem::System = dem::System::from_state(config, ck.system);
     let n = sys.particles.len();
@@ -359,6 +371,61 @@ fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
         sys.neighbour_builds() - builds0[1]
     );
     ratio
+}
+
+/// The gas step alone, on the checkpoint's particles held still: `RACEWAY_BENCH_REPEATS` batches
+/// (default 5) of `gas_steps` gas steps each, timed by the coupler's clocks. With nothing else
+/// running and no state that drifts, the fastest batch is a repeatable measure of the work, so
+/// that a change to the coupling or the solver can be weighed on a VM whose speed drifts.
+fn gas_only(path: &std::path::Path, gas_steps: u64) {
+    let repeats: usize = std::env::var("RACEWAY_BENCH_REPEATS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5)
+        .max(1);
+    let ck = sim::checkpoint::read(path).unwrap_or_else(|e| panic!("{e}"));
+    let mut coupling = ck
+        .coupling
+        .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
+    let dt = ck.run.derived.dt;
+    let mut sys: dem::System = dem::System::from_state(ck.run.config, ck.system);
+    println!(
+        "gas steps from {} at t = {:.4} s, particles held still: {} particles, {} threads, {} gas \
+         cells",
+        path.display(),
+        sys.time(),
+        sys.particles.len(),
+        rayon::current_num_threads(),
+        coupling.gas().grid().num_cells()
+    );
+    let mut batches = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let before = coupling.timing();
+        let (gas0, sweeps0) = coupling.gas_steps();
+        while coupling.gas_steps().0 < gas0 + gas_steps {
+            coupling
+                .before_dem_step(&mut sys, dt)
+                .unwrap_or_else(|e| panic!("{e}"));
+        }
+        let after = coupling.timing();
+        let per_step = |k: usize| 1e3 * (after[k] - before[k]).as_secs_f64() / gas_steps as f64;
+        let sweeps = (coupling.gas_steps().1 - sweeps0) as f64 / gas_steps as f64;
+        batches.push([per_step(0), per_step(1), sweeps]);
+    }
+    let column = |k: usize| {
+        let mut v: Vec<f64> = batches.iter().map(|b| b[k]).collect();
+        v.sort_by(f64::total_cmp);
+        (v[0], 0.5 * (v[(v.len() - 1) / 2] + v[v.len() / 2]))
+    };
+    let (coupling_min, coupling_median) = column(0);
+    let (sola_min, sola_median) = column(1);
+    let (sweeps_min, _) = column(2);
+    println!();
+    println!("| per gas step, over {repeats} batches of {gas_steps} | fastest | median |");
+    println!("|---|---|---|");
+    println!("| coupling, ms | {coupling_min:.3} | {coupling_median:.3} |");
+    println!("| SOLA, ms | {sola_min:.3} | {sola_median:.3} |");
+    println!("| sweeps (fewest) | {sweeps_min:.1} | |");
 }
 
 /// `steps` DEM-only steps and as many coupled ones, in [`CHUNKS`] alternating chunks, so that a

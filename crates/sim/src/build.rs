@@ -151,6 +151,7 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
                 min_voidage: g.min_voidage,
                 smoothing: g.smoothing,
                 max_unconverged_steps: g.max_unconverged_steps,
+                substeps: g.substeps,
                 gravity: sc.domain.gravity.into(),
             };
             let (beds, pending) = fixed_beds(sc, &grid, &system)?;

@@ -16,17 +16,19 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 8;
+pub const FORMAT: u32 = 9;
 /// The oldest format still read. Format 4's neighbour lists were built with one skin for all
 /// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
 /// and 5 hold the coupling's footprint scratch, which is read and dropped; formats 4 to 6 lack
 /// the run's start ([`RunStart`]); formats 4 to 7 hold the pressure sweep's δp scratch
-/// ([`gas::with_sweep_dp_stored`]).
+/// ([`gas::with_sweep_dp_stored`]); formats 4 to 8 lack the gas steps per exchange, which were one
+/// ([`crate::coupling::CouplingParams::substeps`]).
 const OLDEST_FORMAT: u32 = 4;
 const FORMAT_UNIFORM_SKIN: u32 = 4;
 const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
 const FIRST_FORMAT_WITH_START: u32 = 7;
 const LAST_FORMAT_WITH_SWEEP_DP: u32 = 7;
+const FIRST_FORMAT_WITH_SUBSTEPS: u32 = 9;
 
 thread_local! {
     /// The format of the checkpoint being read; [`FORMAT`] outside a read.
@@ -129,6 +131,17 @@ fn start_since_format_7<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RunSta
         Ok(RunStart::default())
     } else {
         RunStart::deserialize(d)
+    }
+}
+
+/// Formats before 9 exchanged with the particles at every gas step: one gas step per exchange.
+pub(crate) fn substeps_since_format_9<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<usize, D::Error> {
+    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_SUBSTEPS {
+        Ok(1)
+    } else {
+        usize::deserialize(d)
     }
 }
 

@@ -1,16 +1,23 @@
 //! The coupler between the particles and the gas (DESIGN §2.3–2.4, paper eqs. 3–6 and 14).
 //!
-//! Each gas step of Δt_g = N·Δt covers N DEM steps (the sub-cycle), in this order:
+//! Each exchange with the particles covers N DEM steps (the sub-cycle) and m gas steps of
+//! Δt_g = N·Δt/m (m = [`CouplingParams::substeps`], 1 by default), in this order:
 //!
-//! 1. the DEM advances N steps under the gas forces of the previous gas step, held constant;
+//! 1. the DEM advances N steps under the gas forces of the previous exchange, held constant;
 //! 2. each sphere's volume is spread over the cells it overlaps ([`segment_fraction`] per axis),
-//!    which gives ε at t + Δt_g, the solid volume and the solid momentum of every cell;
+//!    which gives ε at t + N·Δt, the solid volume and the solid momentum of every cell;
 //! 3. per cell: the drag coefficient B_c = β/(1−ε) of eq. 4 from ε_c and Re_c (eq. 6, with the
 //!    slip of the gas through the cell); per face: the drag rate K and mean solid velocity v_s
 //!    that the gas solver takes;
-//! 4. the gas step (SOLA, semi-implicit drag) from the old to the new ε;
+//! 4. m gas steps (SOLA, semi-implicit drag) from the old to the new ε, taken linearly in
+//!    between, with K and v_s held;
 //! 5. the force on every particle from the new gas field: drag plus −V_p∇p plus buoyancy, held
 //!    for the next N DEM steps.
+//!
+//! N is as many DEM steps as fit in m gas steps at the Courant limit, so each gas step keeps to
+//! it. More than one gas step per exchange pays where the gas step is much shorter than what the
+//! particles need: a tuyere jet of 200 m/s in 10 mm cells sets it to about 5 DEM steps, in which
+//! the fastest particles move a tenth of a millimetre.
 //!
 //! # Consistent pairing (model A)
 //!
@@ -47,7 +54,7 @@
 //! it settled from.
 
 use dem::{Particles, System};
-use gas::{drag, BoxFace, CellField, FaceBc, FaceFields, GasError, GasSolver, Grid};
+use gas::{drag, BoxFace, CellField, FaceBc, FaceFields, GasError, GasSolver, Grid, StepReport};
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -74,6 +81,12 @@ pub struct CouplingParams {
     pub max_unconverged_steps: usize,
     /// m/s², for the buoyancy of the gas's hydrostatic head.
     pub gravity: DVec3,
+    /// Gas steps per exchange with the particles, m ≥ 1. The exchange interval is m times the
+    /// Courant-limited gas step, so the particles are spread, and their forces set, once per m
+    /// gas steps: where a jet sets the gas step (the tuyere), that is the coupling's cost divided
+    /// by m, while the particles still move a small part of a cell between exchanges.
+    #[serde(deserialize_with = "crate::checkpoint::substeps_since_format_9")]
+    pub substeps: usize,
 }
 
 /// Why the coupled step failed.
@@ -225,6 +238,10 @@ pub struct Coupling {
     cell_bu: [Vec<f64>; 3],
     cell_dp: [Vec<f64>; 3],
     forces: Vec<DVec3>,
+    /// ε at the inner ends of the gas steps of one exchange, linear between `eps_old` and
+    /// `eps_new` (with more than one gas step per exchange). Refilled at every use.
+    #[serde(skip)]
+    eps_between: Vec<CellField>,
     /// Scratch of the parallel sums: per particle chunk (drag, pressure), per face plane
     /// (gas, boundaries, fixed beds). Refilled at every use, so not part of a checkpoint.
     #[serde(skip)]
@@ -232,7 +249,7 @@ pub struct Coupling {
     #[serde(skip)]
     plane_sums: Vec<[f64; 3]>,
     exchange: Exchange,
-    /// DEM steps in the current sub-cycle, and how many are left.
+    /// DEM steps in the current exchange interval (the sub-cycle), and how many are left.
     block: usize,
     left: usize,
     /// Time at the start of the current sub-cycle.
@@ -498,6 +515,7 @@ impl Coupling {
             cell_bu: per_cell(),
             cell_dp: per_cell(),
             forces: Vec::new(),
+            eps_between: Vec::new(),
             chunk_sums: Vec::new(),
             plane_sums: Vec::new(),
             exchange: Exchange::default(),
@@ -526,6 +544,11 @@ impl Coupling {
     /// Replaces the gas solver's numerical parameters ([`GasSolver::set_params`]).
     pub fn set_sola_params(&mut self, params: gas::SolaParams) -> Result<(), GasError> {
         self.gas.set_params(params)
+    }
+
+    /// Sets the gas steps per exchange (at least 1), from the next sub-cycle on.
+    pub fn set_substeps(&mut self, m: usize) {
+        self.params.substeps = m.max(1);
     }
 
     /// ε at cell centres from the particles (and the fixed beds) at the last gas step.
@@ -570,7 +593,9 @@ impl Coupling {
     }
 
     /// Call before every DEM step of `dt`: at the end of a sub-cycle it steps the gas over it and
-    /// sets the particles' new gas forces, then starts the next sub-cycle.
+    /// sets the particles' new gas forces, then starts the next sub-cycle. A sub-cycle is as
+    /// many DEM steps as fit in m = `substeps` gas steps at the Courant limit, so each of its m
+    /// gas steps of (block·Δt)/m keeps within the limit.
     pub fn before_dem_step(&mut self, system: &mut System, dt: f64) -> Result<(), GasFailure> {
         if self.left == 0 {
             self.resolve_initial_voidage(&system.particles, system.time());
@@ -579,7 +604,7 @@ impl Coupling {
             }
             let limit = self.gas.max_stable_dt(&self.eps_old);
             self.block = if limit.is_finite() {
-                ((limit / dt).floor() as usize).clamp(1, MAX_SUBCYCLE)
+                ((self.params.substeps as f64 * limit / dt).floor() as usize).clamp(1, MAX_SUBCYCLE)
             } else {
                 MAX_SUBCYCLE
             };
@@ -623,65 +648,95 @@ impl Coupling {
         self.pending = None;
     }
 
-    /// One gas step over the finished sub-cycle of length `dt_g`, then the new particle forces.
-    fn step_gas(&mut self, system: &mut System, dt_g: f64) -> Result<(), GasFailure> {
+    /// The gas steps over the finished sub-cycle of length `dt_c`, then the new particle forces.
+    /// The particles' ε is known at the sub-cycle's ends; the m gas steps take it linearly in
+    /// between, so that ∂ε/∂t is the same over each, and hold the drag coefficients of the new ε.
+    fn step_gas(&mut self, system: &mut System, dt_c: f64) -> Result<(), GasFailure> {
         let t = self.block_start;
         let t0 = Instant::now();
         self.sample_particles(&system.particles);
         let t1 = Instant::now();
-        let report = self
-            .gas
-            .step(
-                dt_g,
-                t,
-                &self.eps_new,
-                &self.eps_old,
-                &self.drag_k,
-                &self.solid_vel,
-            )
-            .map_err(|e: GasError| GasFailure {
-                time: t + dt_g,
-                what: e.to_string(),
-            })?;
+        let m = self.params.substeps.max(1);
+        let dt_g = dt_c / m as f64;
+        if m > 1 && self.eps_between.len() != 2 {
+            self.eps_between = vec![self.eps_old.clone(), self.eps_old.clone()];
+        }
+        for j in 0..m {
+            let tj = t + j as f64 * dt_g;
+            if j + 1 < m {
+                let [_, to] = &mut self.eps_between[..] else {
+                    unreachable!("two fields between the ends")
+                };
+                to.lerp(&self.eps_old, &self.eps_new, (j + 1) as f64 / m as f64);
+            }
+            let from = if j == 0 {
+                &self.eps_old
+            } else {
+                &self.eps_between[0]
+            };
+            let to = if j + 1 == m {
+                &self.eps_new
+            } else {
+                &self.eps_between[1]
+            };
+            let report = self
+                .gas
+                .step(dt_g, tj, to, from, &self.drag_k, &self.solid_vel)
+                .map_err(|e: GasError| GasFailure {
+                    time: tj + dt_g,
+                    what: e.to_string(),
+                })?;
+            self.count_gas_step(&report, tj + dt_g)?;
+            if j + 1 < m {
+                self.blast_energy += dt_g * self.inlet_power(tj + dt_g, &self.eps_between[1]);
+                self.eps_between.swap(0, 1);
+            }
+        }
         let t2 = Instant::now();
+        std::mem::swap(&mut self.eps_old, &mut self.eps_new);
+        self.update_forces(system);
+        self.blast_energy += dt_g * self.inlet_power(t + dt_c, &self.eps_old);
+        self.coupling_time += (t1 - t0) + t2.elapsed();
+        self.sola_time += t2 - t1;
+        Ok(())
+    }
+
+    /// Counts a gas step ending at `t_end` and its sweeps; fails the run after
+    /// `max_unconverged_steps` unconverged ones in a row, and warns at the first of a run of them.
+    fn count_gas_step(&mut self, report: &StepReport, t_end: f64) -> Result<(), GasFailure> {
         self.gas_steps += 1;
         self.sweeps += report.iterations as u64;
         if report.converged {
             self.unconverged_in_a_row = 0;
-        } else {
-            self.unconverged_in_a_row += 1;
-            self.unconverged += 1;
-            let what = format!(
-                "the pressure iteration did not converge in {} sweeps (max|D| = {:.3e} 1/s, \
-                 threshold {:.3e} 1/s)",
-                report.iterations, report.max_divergence, report.threshold
-            );
-            if self.unconverged_in_a_row >= self.params.max_unconverged_steps {
-                return Err(GasFailure {
-                    time: t + dt_g,
-                    what: format!(
-                        "{what}, {} gas steps in a row (gas.max_unconverged_steps)",
-                        self.unconverged_in_a_row
-                    ),
-                });
-            }
-            if self.unconverged_in_a_row == 1 {
-                eprintln!("warning: t = {:.6e} s: gas {what}", t + dt_g);
-            }
+            return Ok(());
         }
-        std::mem::swap(&mut self.eps_old, &mut self.eps_new);
-        self.update_forces(system);
-        self.blast_energy += dt_g * self.inlet_power(t + dt_g);
-        self.coupling_time += (t1 - t0) + t2.elapsed();
-        self.sola_time += t2 - t1;
+        self.unconverged_in_a_row += 1;
+        self.unconverged += 1;
+        let what = format!(
+            "the pressure iteration did not converge in {} sweeps (max|D| = {:.3e} 1/s, \
+             threshold {:.3e} 1/s)",
+            report.iterations, report.max_divergence, report.threshold
+        );
+        if self.unconverged_in_a_row >= self.params.max_unconverged_steps {
+            return Err(GasFailure {
+                time: t_end,
+                what: format!(
+                    "{what}, {} gas steps in a row (gas.max_unconverged_steps)",
+                    self.unconverged_in_a_row
+                ),
+            });
+        }
+        if self.unconverged_in_a_row == 1 {
+            eprintln!("warning: t = {t_end:.6e} s: gas {what}");
+        }
         Ok(())
     }
 
     /// Paper eq. 18, e_b = (½ρ_g u² + p)·V per unit time, summed over the inlets at time `t`:
     /// for a tuyere the true tuyere velocity s·u_g, its volume flow s·V_act and the gauge pressure
     /// of the cell in front of it; for a uniform inlet face the same per face cell, with its
-    /// interstitial velocity and the pressure of the cell behind it.
-    fn inlet_power(&self, t: f64) -> f64 {
+    /// interstitial velocity, the voidage `eps` and the pressure of the cell behind it.
+    fn inlet_power(&self, t: f64, eps: &CellField) -> f64 {
         let rho = self.gas.props().density;
         let bcs = self.gas.boundary_conditions();
         let mut power = 0.0;
@@ -699,13 +754,13 @@ impl Coupling {
                 continue;
             }
             let a = face.axis();
-            let shape = face_shape(n, a);
             let (b, c) = match a {
                 0 => (1, 2),
                 1 => (0, 2),
                 _ => (0, 1),
             };
             let area = grid.face_area(a);
+            let vel = self.gas.velocity();
             for jc in 0..n[c] {
                 for jb in 0..n[b] {
                     let mut q = [0usize; 3];
@@ -714,8 +769,12 @@ impl Coupling {
                     q[c] = jc;
                     let mut cell = q;
                     cell[a] = if face.is_max() { n[a] - 1 } else { 0 };
-                    let u = self.u_face[a][flat(shape, q[0], q[1], q[2])] * face.inward_sign();
-                    let eps = self.eps_old.get(cell[0], cell[1], cell[2]);
+                    let u = match a {
+                        0 => vel.x.get(q[0], q[1], q[2]),
+                        1 => vel.y.get(q[0], q[1], q[2]),
+                        _ => vel.z.get(q[0], q[1], q[2]),
+                    } * face.inward_sign();
+                    let eps = eps.get(cell[0], cell[1], cell[2]);
                     let p = self.gas.pressure().get(cell[0], cell[1], cell[2]);
                     power += (0.5 * rho * u * u + p) * eps * u * area;
                 }
@@ -1229,6 +1288,40 @@ mod tests {
 
     /// The parallel counting sort gives the stable order by first z-layer, on any thread
     /// count, over several chunks of particles and layers left empty.
+    /// Checkpoints before format 9 exchanged at every gas step and stored no `substeps`: their
+    /// parameters read as one gas step per exchange, and those of format 9 as written.
+    #[test]
+    fn substeps_before_format_9_read_as_one() {
+        let params = CouplingParams {
+            drag_diameter: 0.003,
+            min_voidage: 0.2,
+            smoothing: 0.0,
+            max_unconverged_steps: 20,
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            substeps: 2,
+        };
+        let now = postcard::to_stdvec(&(params, 7u32)).unwrap();
+        let back: (CouplingParams, u32) = postcard::from_bytes(&now).unwrap();
+        assert_eq!(back, (params, 7));
+        let old = postcard::to_stdvec(&(
+            (0.003, 0.2, 0.0, 20usize, DVec3::new(0.0, 0.0, -9.81)),
+            7u32,
+        ))
+        .unwrap();
+        let back: (CouplingParams, u32) =
+            crate::checkpoint::reading(8, || postcard::from_bytes(&old)).unwrap();
+        assert_eq!(
+            back,
+            (
+                CouplingParams {
+                    substeps: 1,
+                    ..params
+                },
+                7
+            )
+        );
+    }
+
     #[test]
     fn particles_sorted_by_first_layer() {
         let grid = Grid::new([4, 2, 9], [0.0; 3], [0.04, 0.02, 0.09]).unwrap();

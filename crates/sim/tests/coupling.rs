@@ -266,9 +266,14 @@ impl Blown {
     }
 }
 
+/// `text` with `m` gas steps per exchange with the particles.
+fn with_substeps(text: &str, m: usize) -> String {
+    text.replace("[[gas.inlet]]", &format!("substeps = {m}\n[[gas.inlet]]"))
+}
+
 /// A bed of 3000 spheres of 3 mm, about 9 cm deep, in a column 40 × 20 mm across, `across`
-/// cells along x.
-fn blow(u: f64, across: usize, from: f64, to: f64) -> Blown {
+/// cells along x, with `m` gas steps per exchange.
+fn blow(u: f64, across: usize, from: f64, to: f64, m: usize) -> Blown {
     let text = column(
         [0.04, 0.02, 0.3],
         [across, 1, 30],
@@ -276,7 +281,7 @@ fn blow(u: f64, across: usize, from: f64, to: f64) -> Blown {
         u,
         "dt = 2.4e-5",
     );
-    let mut m = build(&text);
+    let mut m = build(&with_substeps(&text, m));
     let weight: f64 = m.system.particles.mass.iter().sum::<f64>() * G;
     let (mut p_sum, mut f_sum, mut n) = (0.0, 0.0, 0.0);
     let momentum = |m: &Prepared| -> f64 {
@@ -336,7 +341,7 @@ fn ergun_umf(eps: f64, d: f64, rho_p: f64) -> f64 {
 fn fluidisation_starts_at_the_ergun_velocity_and_then_carries_the_weight() {
     // Below u_mf the bed stays packed and the pressure drop follows Ergun layer by layer with
     // the code's own voidage (one cell across, so that the layers are in series).
-    let below = blow(0.6, 1, 0.3, 0.5);
+    let below = blow(0.6, 1, 0.3, 0.5, 1);
     let through_layers = |u: f64| {
         below
             .layers
@@ -370,14 +375,17 @@ fn fluidisation_starts_at_the_ergun_velocity_and_then_carries_the_weight() {
     let u_mf = ergun_umf(eps, 0.003, 1000.0);
     println!("inner ε = {eps:.4}: Ergun u_mf = {u_mf:.4} m/s, onset {onset:.4} m/s");
     assert!((onset / u_mf - 1.0).abs() < 0.1);
-    // Above it the bed is fluidised, bubbles, and carries its weight (time-averaged).
-    let above = blow(1.25 * onset, 4, 0.4, 1.2);
-    println!(
-        "at 1.25 onset: ΔP·A/W = {:.4}, F/W = {:.4}",
-        above.pressure, above.force
-    );
-    assert!((above.pressure - 1.0).abs() <= 0.03);
-    assert!((above.force - 1.0).abs() <= 0.03);
+    // Above it the bed is fluidised, bubbles, and carries its weight (time-averaged), whether
+    // the particles exchange with the gas at every gas step or at every second one.
+    for m in [1, 2] {
+        let above = blow(1.25 * onset, 4, 0.4, 1.2, m);
+        println!(
+            "at 1.25 onset, {m} gas steps per exchange: ΔP·A/W = {:.4}, F/W = {:.4}",
+            above.pressure, above.force
+        );
+        assert!((above.pressure - 1.0).abs() <= 0.03);
+        assert!((above.force - 1.0).abs() <= 0.03);
+    }
 }
 
 /// Terminal slip of a sphere by Schiller & Naumann (1933), C_D = 24(1 + 0.15 Re^0.687)/Re (paper
@@ -433,8 +441,8 @@ fn single_sphere_reaches_schiller_naumann_terminal_velocity() {
     assert!((slip - v_t).abs() <= 0.01 * v_t);
 }
 
-/// A bubbling column of 1500 spheres blown at `u` for `t` s.
-fn bubbling(u: f64, t: f64) -> Prepared {
+/// The column of [`bubbling`], at rest, with `m` gas steps per exchange.
+fn bubbling_column(u: f64, m: usize) -> String {
     let text = column(
         [0.04, 0.02, 0.25],
         [4, 1, 25],
@@ -442,49 +450,50 @@ fn bubbling(u: f64, t: f64) -> Prepared {
         u,
         "dt = 2.4e-5",
     );
-    let mut m = build(&text);
-    while m.system.time() < t {
-        step(&mut m);
+    with_substeps(&text, m)
+}
+
+/// A bubbling column of 1500 spheres blown at `u` for `t` s, `m` gas steps per exchange.
+fn bubbling(u: f64, t: f64, m: usize) -> Prepared {
+    let mut model = build(&bubbling_column(u, m));
+    while model.system.time() < t {
+        step(&mut model);
     }
-    m
+    model
 }
 
 #[test]
 fn coupled_energy_ledger_closes() {
     // Kinetic + potential + elastic + dissipated − gas work stays constant (DESIGN §2.2): the
-    // gas force is held over each DEM sub-cycle and its work booked as F·Δx, like gravity's.
-    let m0 = build(&column(
-        [0.04, 0.02, 0.25],
-        [4, 1, 25],
-        "[particles]\ndiameter = 0.003\ndensity = 1000.0\n[[particles.fill]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.04, 0.02, 0.05]\ncount = 1500\n",
-        1.3,
-        "dt = 2.4e-5",
-    ));
-    let initial = m0.system.energy();
-    let m = bubbling(1.3, 0.5);
-    let e = m.system.energy();
-    let drift = e.total() - initial.total();
-    println!(
-        "gas work {:.4e} J, dissipated {:.4e} J, kinetic {:.4e} J: drift {drift:.3e} J",
-        e.external_work,
-        e.dissipated,
-        e.kinetic()
-    );
-    assert!(e.external_work > 1e-3, "the gas does work");
-    assert!(drift.abs() <= 0.01 * e.external_work);
+    // gas force is held over each DEM sub-cycle and its work booked as F·Δx, like gravity's,
+    // whatever the gas steps per sub-cycle.
+    for m in [1, 2] {
+        let initial = build(&bubbling_column(1.3, m)).system.energy();
+        let e = bubbling(1.3, 0.5, m).system.energy();
+        let drift = e.total() - initial.total();
+        println!(
+            "{m} gas steps per exchange: gas work {:.4e} J, dissipated {:.4e} J, kinetic {:.4e} J: \
+             drift {drift:.3e} J",
+            e.external_work,
+            e.dissipated,
+            e.kinetic()
+        );
+        assert!(e.external_work > 1e-3, "the gas does work");
+        assert!(drift.abs() <= 0.01 * e.external_work);
+    }
 }
 
 #[test]
 fn coupled_results_do_not_depend_on_thread_count() {
-    let run = |threads: usize| {
+    let run = |threads: usize, m: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let m = bubbling(1.3, 0.12);
-            let c = m.coupling.as_ref().unwrap();
-            let p = &m.system.particles;
+            let model = bubbling(1.3, 0.12, m);
+            let c = model.coupling.as_ref().unwrap();
+            let p = &model.system.particles;
             let mut bits: Vec<u64> = p
                 .pos
                 .iter()
@@ -493,10 +502,17 @@ fn coupled_results_do_not_depend_on_thread_count() {
                 .map(f64::to_bits)
                 .collect();
             bits.extend(c.gas().pressure().values().map(f64::to_bits));
-            bits.push(m.system.energy().external_work.to_bits());
+            bits.push(model.system.energy().external_work.to_bits());
             bits.push(c.blast_energy().to_bits());
             bits
         })
     };
-    assert!(run(1) == run(2), "1 and 2 threads differ");
+    let every_step = run(1, 1);
+    assert!(every_step == run(2, 1), "1 and 2 threads differ");
+    let every_second = run(1, 2);
+    assert!(
+        every_second == run(2, 2),
+        "1 and 2 threads differ with two gas steps per exchange"
+    );
+    assert!(every_step != every_second, "gas.substeps changes nothing");
 }

@@ -55,6 +55,9 @@ pub struct Gas {
     /// row mean the gas solution is no longer trustworthy.
     #[serde(default = "default_max_unconverged_steps")]
     pub max_unconverged_steps: i64,
+    /// Gas steps per exchange with the particles ([`crate::coupling::CouplingParams::substeps`]).
+    #[serde(default = "default_substeps")]
+    pub substeps: i64,
 }
 
 /// `[[gas.inlet]]`: either a uniform inlet over a whole face (`velocity`) or a tuyere (`center`,
@@ -141,6 +144,7 @@ pub struct GasSetup {
     /// Standard deviation of the solid-volume smoothing, m; 0 = none.
     pub smoothing: f64,
     pub max_unconverged_steps: usize,
+    pub substeps: usize,
     /// D_p of the drag closures, m.
     pub drag_diameter: f64,
     /// Name and position of each probe, in file order.
@@ -209,6 +213,10 @@ fn default_max_unconverged_steps() -> i64 {
     20
 }
 
+fn default_substeps() -> i64 {
+    1
+}
+
 /// The factor of the cell-size warning: a cell should span at least this many particle diameters.
 const MIN_CELLS_PER_DIAMETER: f64 = 1.5;
 
@@ -270,6 +278,7 @@ impl Scenario {
             min_voidage: g.min_voidage,
             smoothing: g.smoothing,
             max_unconverged_steps: usize::try_from(g.max_unconverged_steps).unwrap_or(0),
+            substeps: usize::try_from(g.substeps).unwrap_or(1),
             drag_diameter: self.drag_diameter(),
             probes: self
                 .probes

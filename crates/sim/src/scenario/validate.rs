@@ -315,6 +315,17 @@ impl Checker<'_> {
         self.between("gas.courant", g.courant, 0.0, 1.0, false)?;
         self.between("gas.alpha", g.alpha, 0.0, 1.0, false)?;
         self.at_least("gas.max_unconverged_steps", g.max_unconverged_steps, 1)?;
+        self.at_least("gas.substeps", g.substeps, 1)?;
+        let most = crate::coupling::MAX_SUBCYCLE as i64;
+        if g.substeps > most {
+            return self.fail(
+                "gas.substeps",
+                format!(
+                    "must be at most {most} (the most DEM steps between two exchanges), got {}",
+                    g.substeps
+                ),
+            );
+        }
         let grid = g.grid(self.0.domain.min, self.0.domain.max);
         for (i, inlet) in g.inlet.iter().enumerate() {
             self.inlet(i, inlet, &grid)?;
