@@ -297,24 +297,7 @@ fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
     {
         config.skin = f * 2.0 * ck.system.particles().max_radius();
     }
-    if let Some(c) = std::env::var("RACEWAY_COURANT")
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-    {
-        let params = gas::SolaParams {
-            courant: c,
-            ..*coupling.gas().params()
-        };
-        coupling
-            .set_sola_params(params)
-            .unwrap_or_else(|e| panic!("RACEWAY_COURANT: {e}"));
-    }
-    if let Some(m) = std::env::var("RACEWAY_SUBSTEPS")
-        .ok()
-        .and_then(|s| s.parse::<usize>().ok())
-    {
-        coupling.set_substeps(m);
-    }
+    numerics_from_env(&mut coupling);
     let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
     let mut sys: dem::System = dem::System::from_state(config, ck.system);
     let n = sys.particles.len();
@@ -373,8 +356,30 @@ fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
     ratio
 }
 
+/// `RACEWAY_COURANT` and `RACEWAY_SUBSTEPS`, where set, replace the checkpoint's.
+fn numerics_from_env(coupling: &mut Coupling) {
+    if let Some(c) = std::env::var("RACEWAY_COURANT")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+    {
+        let params = gas::SolaParams {
+            courant: c,
+            ..*coupling.gas().params()
+        };
+        coupling
+            .set_sola_params(params)
+            .unwrap_or_else(|e| panic!("RACEWAY_COURANT: {e}"));
+    }
+    if let Some(m) = std::env::var("RACEWAY_SUBSTEPS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        coupling.set_substeps(m);
+    }
+}
+
 /// The gas step alone, on the checkpoint's particles held still: `RACEWAY_BENCH_REPEATS` batches
-/// (default 5) of `gas_steps` gas steps each, timed by the coupler's clocks. With nothing else
+/// (default 5) of `gas_steps` gas steps or more (whole exchanges), timed by the coupler's clocks. With nothing else
 /// running and no state that drifts, the fastest batch is a repeatable measure of the work, so
 /// that a change to the coupling or the solver can be weighed on a VM whose speed drifts.
 fn gas_only(path: &std::path::Path, gas_steps: u64) {
@@ -387,6 +392,7 @@ fn gas_only(path: &std::path::Path, gas_steps: u64) {
     let mut coupling = ck
         .coupling
         .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
+    numerics_from_env(&mut coupling);
     let dt = ck.run.derived.dt;
     let mut sys: dem::System = dem::System::from_state(ck.run.config, ck.system);
     println!(
@@ -408,8 +414,10 @@ fn gas_only(path: &std::path::Path, gas_steps: u64) {
                 .unwrap_or_else(|e| panic!("{e}"));
         }
         let after = coupling.timing();
-        let per_step = |k: usize| 1e3 * (after[k] - before[k]).as_secs_f64() / gas_steps as f64;
-        let sweeps = (coupling.gas_steps().1 - sweeps0) as f64 / gas_steps as f64;
+        let (gas1, sweeps1) = coupling.gas_steps();
+        let taken = (gas1 - gas0) as f64;
+        let per_step = |k: usize| 1e3 * (after[k] - before[k]).as_secs_f64() / taken;
+        let sweeps = (sweeps1 - sweeps0) as f64 / taken;
         batches.push([per_step(0), per_step(1), sweeps]);
     }
     let column = |k: usize| {
