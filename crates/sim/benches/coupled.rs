@@ -379,9 +379,10 @@ fn numerics_from_env(coupling: &mut Coupling) {
 }
 
 /// The gas step alone, on the checkpoint's particles held still: `RACEWAY_BENCH_REPEATS` batches
-/// (default 5) of `gas_steps` gas steps or more (whole exchanges), timed by the coupler's clocks. With nothing else
-/// running and no state that drifts, the fastest batch is a repeatable measure of the work, so
-/// that a change to the coupling or the solver can be weighed on a VM whose speed drifts.
+/// (default 5) of `gas_steps` gas steps or more (whole exchanges), timed by the coupler's clocks.
+/// With nothing else running and no state that drifts, the fastest batch is a repeatable measure
+/// of the work, so that a change to the coupling or the solver can be weighed on a VM whose speed
+/// drifts.
 fn gas_only(path: &std::path::Path, gas_steps: u64) {
     let repeats: usize = std::env::var("RACEWAY_BENCH_REPEATS")
         .ok()
