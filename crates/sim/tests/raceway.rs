@@ -178,3 +178,25 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
     assert_eq!(got[..3], [found.depth, found.height, found.volume]);
     assert!(got[3] == descent || (got[3].is_nan() && descent.is_nan()));
 }
+
+/// With two gas steps per exchange, as the laboratory scenarios ship, the same blast digs a
+/// cavity that detection finds, as deep against Nomura's as with one.
+#[test]
+fn two_gas_steps_per_exchange_blow_a_cavity_too() {
+    let text = SLOT.replace("cells = [20, 1, 25]", "cells = [20, 1, 25]\nsubsteps = 2");
+    let sc = parse_str("slot.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let mut m = prepare(&sc).unwrap_or_else(|e| panic!("{e}"));
+    while m.system.time() < 0.4 {
+        step(&mut m);
+    }
+    let c = m.coupling.as_ref().unwrap();
+    let (gas_steps, _) = c.gas_steps();
+    let opening = followed(c.gas().boundary_conditions()).unwrap();
+    let found = cavity(c.void_fraction(), c.gas().grid(), &opening, DEFAULT_VOIDAGE);
+    let ratio = found.depth / nomura();
+    println!(
+        "two gas steps per exchange: {found:?}, depth / Nomura = {ratio:.3}, {gas_steps} gas steps"
+    );
+    assert!(found.cells >= 3, "{found:?}");
+    assert!((0.5..2.0).contains(&ratio), "depth / Nomura = {ratio:.3}");
+}
