@@ -428,6 +428,24 @@ impl FaceFields {
 mod tests {
     use super::*;
 
+    /// The interpolation is exactly `a` at s = 0, the mean at ½ (ghosts included), and refuses a
+    /// field of another grid.
+    #[test]
+    fn lerp_between_two_fields() {
+        let g = Grid::new([2, 1, 3], [0.0; 3], [1.0; 3]).unwrap();
+        let a = CellField::from_fn(&g, |i, _, k| 0.1 + 0.3 * i as f64 + 0.07 * k as f64);
+        let b = CellField::filled(&g, 0.9);
+        let mut x = CellField::zeros(&g);
+        x.lerp(&a, &b, 0.0);
+        assert_eq!(x, a);
+        x.lerp(&a, &b, 0.5);
+        assert_eq!(x.get(1, 0, 2), 0.5 * (0.1 + 0.3 + 0.14 + 0.9));
+        assert_eq!(x.raw.data[0], 0.45, "the ghost between 0 and 0.9");
+        let other = CellField::zeros(&Grid::new([2, 1, 2], [0.0; 3], [1.0; 3]).unwrap());
+        let refused = std::panic::catch_unwind(move || x.lerp(&a, &other, 0.5));
+        assert!(refused.is_err());
+    }
+
     #[test]
     fn shapes_and_indices() {
         let g = Grid::new([3, 1, 2], [0.0; 3], [0.3, 0.1, 0.4]).unwrap();

@@ -664,10 +664,8 @@ impl Coupling {
         for j in 0..m {
             let tj = t + j as f64 * dt_g;
             if j + 1 < m {
-                let [_, to] = &mut self.eps_between[..] else {
-                    unreachable!("two fields between the ends")
-                };
-                to.lerp(&self.eps_old, &self.eps_new, (j + 1) as f64 / m as f64);
+                let s = (j + 1) as f64 / m as f64;
+                self.eps_between[1].lerp(&self.eps_old, &self.eps_new, s);
             }
             let from = if j == 0 {
                 &self.eps_old
@@ -1286,8 +1284,6 @@ mod tests {
         assert!(!crate::checkpoint::footprint_stored());
     }
 
-    /// The parallel counting sort gives the stable order by first z-layer, on any thread
-    /// count, over several chunks of particles and layers left empty.
     /// Checkpoints before format 9 exchanged at every gas step and stored no `substeps`: their
     /// parameters read as one gas step per exchange, and those of format 9 as written.
     #[test]
@@ -1322,6 +1318,8 @@ mod tests {
         );
     }
 
+    /// The parallel counting sort gives the stable order by first z-layer, on any thread
+    /// count, over several chunks of particles and layers left empty.
     #[test]
     fn particles_sorted_by_first_layer() {
         let grid = Grid::new([4, 2, 9], [0.0; 3], [0.04, 0.02, 0.09]).unwrap();
