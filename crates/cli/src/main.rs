@@ -150,6 +150,10 @@ fn print_gas(sc: &Scenario, g: &GasSetup) {
     line("gas density", format!("{:.6e} kg/m^3", g.props.density));
     line("gas viscosity", format!("{:.6e} Pa s", g.props.viscosity));
     line("drag diameter", format!("{:.6e} m", g.drag_diameter));
+    line(
+        "gas substeps",
+        format!("{} gas steps per exchange with the particles", g.substeps),
+    );
     for (f, bc) in BoxFace::ALL.iter().zip(&g.bcs.faces) {
         if let FaceBc::Inlet { velocity, .. } = bc {
             line(

@@ -320,6 +320,10 @@ fn check_prints_the_tuyere_numbers() {
         close(check_value(&stdout, "drag diameter"), 0.006),
         "{stdout}"
     );
+    assert!(
+        stdout.contains("gas substeps    1 gas steps per exchange with the particles"),
+        "{stdout}"
+    );
     // The lines without gas are still there, and 10 mm cells against 6 mm particles warn of nothing.
     assert!(stdout.contains("time step"));
     assert!(
