@@ -651,12 +651,30 @@ impl Coupling {
     /// The gas steps over the finished sub-cycle of length `dt_c`, then the new particle forces.
     /// The particles' ε is known at the sub-cycle's ends; the m gas steps take it linearly in
     /// between, so that ∂ε/∂t is the same over each, and hold the drag coefficients of the new ε.
+    /// A sub-cycle of one DEM step longer than m gas steps at the Courant limit takes as many
+    /// gas steps as the limit needs (up to [`MAX_SUBCYCLE`]; beyond, the run fails).
     fn step_gas(&mut self, system: &mut System, dt_c: f64) -> Result<(), GasFailure> {
         let t = self.block_start;
         let t0 = Instant::now();
         self.sample_particles(&system.particles);
         let t1 = Instant::now();
-        let m = self.params.substeps.max(1);
+        let mut m = self.params.substeps.max(1);
+        if self.block == 1 {
+            // The gas may need a shorter step than one DEM step: as many as its limit asks.
+            let limit = self.gas.max_stable_dt(&self.eps_old);
+            let needed = (dt_c / limit).ceil();
+            if needed > MAX_SUBCYCLE as f64 {
+                return Err(GasFailure {
+                    time: t,
+                    what: format!(
+                        "the gas's Courant limit, {limit:.3e} s, is more than {MAX_SUBCYCLE} \
+                         times shorter than the DEM step of {dt_c:.3e} s (a shorter run.dt or \
+                         coarser gas.cells would keep up with it)"
+                    ),
+                });
+            }
+            m = m.max(needed as usize);
+        }
         let dt_g = dt_c / m as f64;
         if m > 1 && self.eps_between.len() != 2 {
             self.eps_between = vec![self.eps_old.clone(), self.eps_old.clone()];

@@ -516,3 +516,52 @@ fn coupled_results_do_not_depend_on_thread_count() {
     );
     assert!(every_step != every_second, "gas.substeps changes nothing");
 }
+
+/// A gas that needs a shorter step than the DEM's: a 50 m/s updraft through 1 mm cells asks for
+/// 0.9 mm / 50 m/s = 1.8e-5 s against the DEM's 1e-4 s, so each DEM step takes as many gas steps
+/// as the Courant limit needs, and the column carries the updraft. A gas a hundred times too fast
+/// for the DEM step stops the run, saying so.
+#[test]
+fn a_gas_faster_than_the_dem_step_takes_more_gas_steps() {
+    let text = |u: f64| {
+        column(
+            [0.01, 0.01, 0.05],
+            [1, 1, 50],
+            "[particles]\ndiameter = 2e-4\ndensity = 1000.0\n\
+             [[particles.insert]]\nposition = [0.005, 0.005, 0.0001]\n",
+            u,
+            "dt = 1e-4",
+        )
+        .replace("stiffness = 300", "stiffness = 1e-4")
+    };
+    let mut m = build(&text(50.0));
+    for _ in 0..20 {
+        step(&mut m);
+    }
+    let c = m.coupling.as_ref().unwrap();
+    let limit = c.gas().max_stable_dt(c.void_fraction());
+    let per_dem_step = (1e-4 / limit).ceil();
+    let (gas_steps, _) = c.gas_steps();
+    println!("limit {limit:.3e} s: {gas_steps} gas steps in 20 DEM steps");
+    assert!(per_dem_step >= 6.0, "{limit}");
+    // One sub-cycle of one DEM step ends at every call but the first.
+    assert_eq!(gas_steps, 19 * per_dem_step as u64);
+    let top = c.gas().velocity_at([0.005, 0.005, 0.0495]);
+    assert!((top[2] - 50.0).abs() <= 0.01 * 50.0, "{top:?}");
+
+    let mut m = build(&text(1e4));
+    let failure = (0..3).find_map(|_| {
+        let c = m.coupling.as_mut().unwrap();
+        let out = c.before_dem_step(&mut m.system, 1e-4).err();
+        m.system.step(1e-4).unwrap();
+        out
+    });
+    let failure = failure.expect("the run fails");
+    println!("{failure}");
+    assert!(
+        failure
+            .what
+            .contains("more than 100 times shorter than the DEM step"),
+        "{failure}"
+    );
+}
