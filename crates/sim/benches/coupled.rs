@@ -6,7 +6,8 @@
 //!
 //! The case: about 30 000 spheres of 6 mm (ρ_p = 1000 kg/m³, k = 1.6e4 N/m, e = 0.9, μ = 0.3) in a
 //! slot 0.5 m (x) × 0.05 m (y) × 0.6 m (z); air at 20 °C on a 25 × 1 × 50 grid; drag at 3 mm; an
-//! 8 mm tuyere on the x- face at z = 0.1 m blowing 1.33e-2 Nm³/s; the gas leaves at z+.
+//! 8 mm tuyere on the x- face at z = 0.1 m blowing 1.33e-2 Nm³/s; the gas leaves at z+; two gas
+//! steps per exchange with the particles, as the laboratory scenarios ship.
 //!
 //! A plain timed loop rather than criterion: the state evolves (the bed settles, the raceway
 //! grows), so repeated samples of "one step" are not identical work anyway, and the split of the
@@ -75,6 +76,7 @@ const GAS: &str = r#"
 density = 1.205
 viscosity = 1.81e-5
 cells = [25, 1, 50]
+substeps = 2
 
 [[gas.inlet]]
 face = "x-"
