@@ -61,8 +61,9 @@ use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-/// Most DEM steps in one gas step, so that the void fraction moves little per gas step even where
-/// the Courant limit of a quiet gas would allow more.
+/// Most DEM steps in one exchange with the gas, so that the void fraction moves little between
+/// two even where the Courant limit of a quiet gas would allow more; also the most gas steps in
+/// one DEM step.
 pub const MAX_SUBCYCLE: usize = 100;
 
 /// Particles per parallel task.
