@@ -2,9 +2,9 @@
 //! failures to exit codes: 2 for bad input, 1 for a failure during the run.
 
 use clap::{Parser, Subcommand};
-use gas::{raceway_factor, BoxFace, FaceBc};
+use gas::{BoxFace, FaceBc};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::build::{prepare, Prepared};
+use sim::build::{prepare, Derived, Prepared};
 use sim::run::{resume, run, Outcome, Progress, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
 use std::io::IsTerminal;
@@ -124,7 +124,7 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
     println!("steps           {}", d.steps);
     println!("verlet skin     {:.6e} m", d.skin);
     if let Some(g) = sc.gas_setup() {
-        print_gas(&sc, &g);
+        print_gas(&g, d);
     }
     for (i, v) in d.fixed_bed_voidage.iter().enumerate() {
         let when = match sc.fixed_beds[i].voidage {
@@ -139,7 +139,7 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
 }
 
 /// The gas lines of `raceway check`: the grid, the gas, and what each inlet delivers.
-fn print_gas(sc: &Scenario, g: &GasSetup) {
+fn print_gas(g: &GasSetup, d: &Derived) {
     let line = |label: &str, value: String| println!("{label:<16}{value}");
     let [nx, ny, nz] = g.grid.n;
     let [dx, dy, dz] = g.grid.dx;
@@ -162,10 +162,7 @@ fn print_gas(sc: &Scenario, g: &GasSetup) {
             );
         }
     }
-    let g_abs = sc.domain.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let d_p = sc.particles.diameter;
-    for (i, t) in g.bcs.tuyeres.iter().enumerate() {
-        let flow = t.flow();
+    for (i, t) in d.tuyeres.iter().enumerate() {
         line(
             &format!("tuyere {i}"),
             format!(
@@ -177,30 +174,32 @@ fn print_gas(sc: &Scenario, g: &GasSetup) {
             &format!("tuyere {i} flow"),
             format!(
                 "{:.6e} m^3/s actual ({:.6e} Nm^3/s at {} K)",
-                flow.actual_volume_flow, t.blast_volume, t.temperature
+                t.actual_volume_flow, t.blast_volume, t.temperature
             ),
         );
         line(
             &format!("tuyere {i} u_g"),
-            format!("{:.6e} m/s", flow.velocity),
+            format!("{:.6e} m/s", t.velocity),
         );
-        let rf = if g_abs > 0.0 {
-            format!(
-                "{:.6e}",
-                raceway_factor(
-                    g.props.density,
-                    flow.velocity,
-                    sc.particles.density,
-                    g_abs,
-                    d_p
-                )
-            )
-        } else {
-            "undefined without gravity".to_owned()
+        let rf = |rf: Option<f64>| match rf {
+            Some(rf) => format!("{rf:.6e}"),
+            None => "undefined without gravity".to_owned(),
         };
         line(
             &format!("tuyere {i} RF"),
-            format!("{rf} (raceway factor rho_g u_g^2/(rho_p g d_p), d_p = {d_p:.6e} m)"),
+            format!(
+                "{} (raceway factor rho_g u_g^2/(rho_p g d_p), d_p = {:.6e} m, the DEM diameter)",
+                rf(t.raceway_factor),
+                t.dem_diameter
+            ),
+        );
+        line(
+            &format!("tuyere {i} RF drag"),
+            format!(
+                "{} (the same with the drag diameter, d_p = {:.6e} m)",
+                rf(t.raceway_factor_drag),
+                t.drag_diameter
+            ),
         );
     }
 }

@@ -37,6 +37,73 @@ pub struct Derived {
     /// The voidage of each `[[fixed_bed]]`, `"initial"` resolved.
     #[serde(default)]
     pub fixed_bed_voidage: Vec<f64>,
+    /// What each tuyere delivers at full blast, in the gas crate's tuyere order.
+    #[serde(default)]
+    pub tuyeres: Vec<TuyereNumbers>,
+    /// When every inlet is at full blast (the latest `start + ramp`), s; `None` without gas.
+    #[serde(default)]
+    pub full_blast: Option<f64>,
+    /// The settling margin after full blast before the default efficiency and analysis windows
+    /// open, s (`output.efficiency_margin` with its default).
+    #[serde(default)]
+    pub efficiency_margin: f64,
+}
+
+/// A tuyere's numbers at full blast: the flow, the velocity and the raceway factor
+/// RF = ρ_g u_g²/(ρ_p g d_p) with each of the two particle diameters.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+pub struct TuyereNumbers {
+    pub face: String,
+    pub center: [f64; 3],
+    /// D_T, m.
+    pub diameter: f64,
+    /// Nm³/s.
+    pub blast_volume: f64,
+    /// K.
+    pub temperature: f64,
+    /// m³/s at the blast temperature.
+    pub actual_volume_flow: f64,
+    /// u_g, m/s.
+    pub velocity: f64,
+    /// RF with the DEM diameter (what `raceway check` prints); `None` without gravity.
+    pub raceway_factor: Option<f64>,
+    /// RF with the drag diameter, the real particles' size; `None` without gravity.
+    pub raceway_factor_drag: Option<f64>,
+    /// The DEM and drag diameters that went into the two, m.
+    pub dem_diameter: f64,
+    pub drag_diameter: f64,
+    /// When this tuyere is at full blast, s.
+    pub full_blast: f64,
+}
+
+/// The numbers of each tuyere of `g`.
+fn tuyere_numbers(sc: &Scenario, g: &crate::scenario::GasSetup) -> Vec<TuyereNumbers> {
+    let g_abs = sc.domain.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let rf = |u: f64, d: f64| {
+        (g_abs > 0.0)
+            .then(|| gas::raceway_factor(g.props.density, u, sc.particles.density, g_abs, d))
+    };
+    g.bcs
+        .tuyeres
+        .iter()
+        .map(|t| {
+            let flow = t.flow();
+            TuyereNumbers {
+                face: t.face.to_string(),
+                center: t.center,
+                diameter: t.diameter,
+                blast_volume: t.blast_volume,
+                temperature: t.temperature,
+                actual_volume_flow: flow.actual_volume_flow,
+                velocity: flow.velocity,
+                raceway_factor: rf(flow.velocity, sc.particles.diameter),
+                raceway_factor_drag: rf(flow.velocity, g.drag_diameter),
+                dem_diameter: sc.particles.diameter,
+                drag_diameter: g.drag_diameter,
+                full_blast: t.ramp.start + t.ramp.duration,
+            }
+        })
+        .collect()
 }
 
 /// A model ready to run: the particles, and the gas coupled to them if the scenario has one.
@@ -137,6 +204,15 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
         Some(g) => (Some(g.grid.n), Some(g.grid.dx)),
         None => (None, None),
     };
+    let tuyeres = setup
+        .as_ref()
+        .map_or_else(Vec::new, |g| tuyere_numbers(sc, g));
+    let full_blast = sc.gas.as_ref().map(|gas| {
+        gas.inlet
+            .iter()
+            .map(|i| i.start + i.ramp)
+            .fold(0.0, f64::max)
+    });
     let mut probes = Vec::new();
     let mut fixed_bed_voidage = Vec::new();
     let coupling = match setup {
@@ -182,6 +258,12 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
             gas_cells,
             gas_cell_size,
             fixed_bed_voidage,
+            tuyeres,
+            full_blast,
+            efficiency_margin: sc
+                .output
+                .efficiency_margin
+                .unwrap_or(crate::efficiency::DEFAULT_MARGIN),
         },
         sources,
     })

@@ -1,0 +1,492 @@
+//! The analysis of one run: its window, its signals split at the cutoff, their spectra, the
+//! burden's stoppages, the raceway's size against Nomura's, η, and the verdict.
+
+use crate::burden::{moving_mean, stoppages, Stoppages};
+use crate::error::AnalysisError;
+use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
+use crate::series::{resample, Series};
+use crate::signal::{
+    autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
+    Spectrum,
+};
+use crate::verdict::{judge, Evidence, Thresholds, Verdict};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What `raceway analyze` is asked.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+    /// Hz.
+    pub cutoff: Option<f64>,
+    pub probe: Option<String>,
+    pub thresholds: Thresholds,
+    /// Times of the particle pictures, s (default: four across the window).
+    pub pictures: Option<Vec<f64>>,
+}
+
+/// The statistics of one signal over the window.
+#[derive(Debug, Clone, Serialize)]
+pub struct SignalStats {
+    pub mean: f64,
+    pub std: f64,
+    /// Share of the detrended variance below the cutoff, 0..1.
+    pub long_term_share: f64,
+    /// Standard deviations of the long-term and short-term parts.
+    pub long_term_std: f64,
+    pub short_term_std: f64,
+    /// The periods of the strongest peaks of Welch's spectrum, s, strongest first.
+    pub dominant_periods: Vec<f64>,
+    /// The autocorrelation's first peak: lag, s, and value; `null` when it has none.
+    pub autocorrelation_peak: Option<[f64; 2]>,
+}
+
+/// The burden descent over the window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Burden {
+    /// Mean downward velocity of the burden above the roof, m/s.
+    pub mean_descent: f64,
+    pub stoppages: usize,
+    pub stopped_fraction: f64,
+    /// Each stoppage's [start, end], s.
+    pub episodes: Vec<[f64; 2]>,
+    /// The descent below which the burden counts as stopped, m/s; the shortest stoppage, s; the
+    /// smoothing, s.
+    pub threshold: f64,
+    pub min_duration: f64,
+    pub smoothing: f64,
+}
+
+/// The raceway's size over the window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Raceway {
+    pub depth_mean: f64,
+    pub depth_std: f64,
+    pub height_mean: f64,
+    pub height_std: f64,
+    pub volume_mean: f64,
+    pub volume_std: f64,
+    /// Fraction of samples with an open cavity.
+    pub open_fraction: f64,
+    /// Mean depth over Nomura's with the DEM diameter in RF; `null` without a tuyere.
+    pub depth_over_nomura: Option<f64>,
+    /// The same with the drag diameter.
+    pub depth_over_nomura_drag: Option<f64>,
+    pub nomura: Option<Nomura>,
+}
+
+/// The blast energy and dissipation over the window (paper eqs. 17–19).
+#[derive(Debug, Clone, Serialize)]
+pub struct Energy {
+    /// E_b^in, J (eq. 18).
+    pub blast_energy: f64,
+    /// E_loss, J (eq. 19).
+    pub dissipated_energy: f64,
+}
+
+/// Everything `analysis.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    pub run: String,
+    pub scenario: Option<String>,
+    /// [t0, t1], s.
+    pub window: [f64; 2],
+    /// Hz, and how it was chosen.
+    pub cutoff: f64,
+    pub cutoff_basis: String,
+    pub sample_interval: f64,
+    pub samples: usize,
+    pub verdict: Verdict,
+    pub reasons: Vec<String>,
+    pub probe: Option<String>,
+    pub pressure: Option<SignalStats>,
+    pub kinetic_energy: SignalStats,
+    /// Of the long-term parts of pressure and kinetic energy, -1..1.
+    pub pressure_kinetic_correlation: Option<f64>,
+    pub burden: Option<Burden>,
+    pub raceway: Option<Raceway>,
+    /// η = E_loss/E_b^in over the window (eq. 17); `null` without a summary or a blast.
+    pub efficiency: Option<f64>,
+    pub energy: Option<Energy>,
+    /// η over the run's own efficiency window, from `summary.json`.
+    pub run_efficiency: Option<f64>,
+    pub run_efficiency_window: Option<[f64; 2]>,
+    pub tuyere: Option<Tuyere>,
+    pub thresholds: Thresholds,
+}
+
+/// A signal on the window's time base, with its long-term part (trend included, to overlay
+/// the raw signal) and Welch's spectrum.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    pub raw: Vec<f64>,
+    pub low: Vec<f64>,
+    pub spectrum: Spectrum,
+}
+
+/// The arrays behind the plots.
+#[derive(Debug, Clone)]
+pub struct Traces {
+    /// Absolute times of the samples, s.
+    pub time: Vec<f64>,
+    pub pressure: Option<Trace>,
+    pub kinetic: Trace,
+    /// Raceway depth and height, m.
+    pub depth: Option<Vec<f64>>,
+    pub height: Option<Vec<f64>>,
+    /// Burden descent raw and smoothed, m/s; stoppages in absolute times.
+    pub descent: Option<(Vec<f64>, Vec<f64>)>,
+    pub stoppages: Vec<[f64; 2]>,
+}
+
+/// The window, sampling and cutoff, once chosen.
+struct Frame {
+    t0: f64,
+    dt: f64,
+    n: usize,
+    cutoff: f64,
+    basis: String,
+}
+
+/// Analyses the run in `dir` (its `series.csv`, and its `summary.json` when there is one).
+pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), AnalysisError> {
+    let series_path = dir.join("series.csv");
+    let series = Series::read(&series_path)?;
+    let info = RunInfo::read(&dir.join("summary.json"))?;
+    let frame = frame(&series, &series_path, info.as_ref(), opts)?;
+    let on_base = |name: &str| {
+        series
+            .column(name)
+            .map(|c| resample(series.time(), c, frame.t0, frame.dt, frame.n))
+    };
+    let probe = pick_probe(&series, &series_path, opts)?;
+    let pressure = probe
+        .as_ref()
+        .map(|p| trace(&on_base(&format!("pressure_{p}")).unwrap(), &frame));
+    let ke = on_base("kinetic_energy")
+        .ok_or_else(|| AnalysisError::input(&series_path, "no `kinetic_energy` column"))?;
+    let kinetic = trace(&ke, &frame);
+    let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
+    let raceway = raceway_stats(&on_base, tuyere.as_ref());
+    let descent = on_base("burden_descent");
+    let (burden, smoothed) = match &descent {
+        Some(d) => burden_stats(d, &frame, &opts.thresholds),
+        None => (None, None),
+    };
+    let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
+    let energy = info.as_ref().and_then(|_| {
+        let blast = on_base("blast_energy")?;
+        let diss = on_base("dissipated_energy")?;
+        Some(Energy {
+            blast_energy: blast[frame.n - 1] - blast[0],
+            dissipated_energy: diss[frame.n - 1] - diss[0],
+        })
+    });
+    let efficiency = energy
+        .as_ref()
+        .filter(|e| e.blast_energy > 0.0)
+        .map(|e| e.dissipated_energy / e.blast_energy);
+    let evidence = Evidence {
+        open_fraction: raceway.as_ref().map(|r| r.open_fraction),
+        depth_in_diameters: raceway
+            .as_ref()
+            .zip(tuyere.as_ref())
+            .map(|(r, t)| r.depth_mean / t.diameter),
+        long_term: pressure.as_ref().map(|p| long_term_evidence(p, &frame)),
+        stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
+    };
+    let (verdict, reasons) = judge(&evidence, &opts.thresholds);
+    let correlation = pressure.as_ref().map(|p| {
+        correlation(
+            &split(&detrend(&p.raw), frame.dt, frame.cutoff).long,
+            &split(&detrend(&kinetic.raw), frame.dt, frame.cutoff).long,
+        )
+    });
+    let analysis = Analysis {
+        run: dir.display().to_string(),
+        scenario: info.as_ref().and_then(|i| i.name.clone()),
+        window: [frame.t0, t1],
+        cutoff: frame.cutoff,
+        cutoff_basis: frame.basis.clone(),
+        sample_interval: frame.dt,
+        samples: frame.n,
+        verdict,
+        reasons,
+        probe: probe.clone(),
+        pressure: pressure.as_ref().map(|p| stats(p, &frame)),
+        kinetic_energy: stats(&kinetic, &frame),
+        pressure_kinetic_correlation: correlation,
+        burden,
+        raceway,
+        efficiency,
+        energy,
+        run_efficiency: info.as_ref().and_then(|i| i.efficiency),
+        run_efficiency_window: info.as_ref().and_then(|i| i.efficiency_window),
+        tuyere,
+        thresholds: opts.thresholds,
+    };
+    let time = (0..frame.n)
+        .map(|k| frame.t0 + k as f64 * frame.dt)
+        .collect();
+    let traces = Traces {
+        time,
+        pressure,
+        kinetic,
+        depth: on_base("raceway_depth"),
+        height: on_base("raceway_height"),
+        stoppages: analysis.burden.as_ref().map_or_else(Vec::new, |b| {
+            b.episodes
+                .iter()
+                .map(|e| [e[0] + frame.t0, e[1] + frame.t0])
+                .collect()
+        }),
+        descent: descent.zip(smoothed),
+    };
+    Ok((analysis, traces))
+}
+
+/// The window (from the options, else from full blast plus the margin to the end), its uniform
+/// sampling at the series interval, and the cutoff; errors for a window outside the series or
+/// too short for the cutoff.
+fn frame(
+    series: &Series,
+    path: &Path,
+    info: Option<&RunInfo>,
+    opts: &Options,
+) -> Result<Frame, AnalysisError> {
+    let t = series.time();
+    let (first, last) = (t[0], t[t.len() - 1]);
+    let default_from = info
+        .and_then(|i| i.full_blast.map(|f| f + i.margin))
+        .unwrap_or(first);
+    let from = opts.from.unwrap_or(default_from);
+    let to = opts.to.unwrap_or(last);
+    for (name, v) in [("--from", from), ("--to", to)] {
+        if !v.is_finite() || v < first || v > last {
+            return Err(AnalysisError::option(
+                name,
+                format!(
+                    "{v} s is outside the series of {}, which runs from {first} to {last} s",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    if to <= from {
+        return Err(AnalysisError::option(
+            "--to",
+            format!("the window [{from}, {to}] s is empty"),
+        ));
+    }
+    let dt = series.spacing();
+    let n = ((to - from) / dt + 1e-9).floor() as usize + 1;
+    let (cutoff, basis) = match (opts.cutoff, info.and_then(|i| i.tuyere.as_ref())) {
+        (Some(c), _) => (c, "given on the command line".to_owned()),
+        (None, Some(tu)) => {
+            let g = info.map_or(9.81, |i| i.gravity);
+            (
+                default_cutoff(tu.diameter, g),
+                format!(
+                    "1/4·sqrt(g/D_T) with D_T = {} m: the inverse of a free fall through eight \
+                     tuyere diameters",
+                    tu.diameter
+                ),
+            )
+        }
+        (None, None) => (
+            fallback_cutoff(to - from),
+            "twenty cycles in the window (no tuyere in a summary.json)".to_owned(),
+        ),
+    };
+    check_cutoff(cutoff, dt, n, to - from)?;
+    Ok(Frame {
+        t0: from,
+        dt,
+        n,
+        cutoff,
+        basis,
+    })
+}
+
+/// The cutoff must lie below the Nyquist frequency, and the window must hold three of its
+/// periods and 64 samples, or there is no long-term part to speak of.
+fn check_cutoff(cutoff: f64, dt: f64, n: usize, length: f64) -> Result<(), AnalysisError> {
+    if !(cutoff.is_finite() && cutoff > 0.0) {
+        return Err(AnalysisError::option(
+            "--cutoff",
+            format!("{cutoff} is not a frequency > 0"),
+        ));
+    }
+    let nyquist = 0.5 / dt;
+    if cutoff >= nyquist {
+        return Err(AnalysisError::option(
+            "--cutoff",
+            format!("{cutoff} Hz is not below the Nyquist frequency of the series, {nyquist} Hz"),
+        ));
+    }
+    if length < 3.0 / cutoff || n < 64 {
+        return Err(AnalysisError::option(
+            "--from/--to",
+            format!(
+                "the window of {length:.4} s ({n} samples) is too short for the cutoff of \
+                 {cutoff:.3} Hz: it needs three periods, {:.4} s, and 64 samples",
+                3.0 / cutoff
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn pick_probe(
+    series: &Series,
+    path: &Path,
+    opts: &Options,
+) -> Result<Option<String>, AnalysisError> {
+    let probes = series.probes();
+    match &opts.probe {
+        Some(p) if probes.contains(&p.as_str()) => Ok(Some(p.clone())),
+        Some(p) => Err(AnalysisError::option(
+            "--probe",
+            format!(
+                "{} has no probe `{p}`; it has {}",
+                path.display(),
+                if probes.is_empty() {
+                    "none".to_owned()
+                } else {
+                    probes.join(", ")
+                }
+            ),
+        )),
+        None => Ok(probes.first().map(|p| p.to_string())),
+    }
+}
+
+fn trace(raw: &[f64], f: &Frame) -> Trace {
+    let d = detrend(raw);
+    let parts = split(&d, f.dt, f.cutoff);
+    let low = raw
+        .iter()
+        .zip(&d)
+        .zip(&parts.long)
+        .map(|((r, d), l)| r - d + l)
+        .collect();
+    Trace {
+        raw: raw.to_vec(),
+        low,
+        spectrum: welch(&d, f.dt, segment(f)),
+    }
+}
+
+/// Welch's segment: eight cutoff periods or an eighth of the window, whichever is longer, at
+/// most half the window (so that at least three segments overlap).
+fn segment(f: &Frame) -> usize {
+    let periods = (8.0 / f.cutoff / f.dt).round() as usize;
+    periods.max(f.n / 8).min(f.n / 2)
+}
+
+fn stats(t: &Trace, f: &Frame) -> SignalStats {
+    let (mean, std) = mean_std(&t.raw);
+    let d = detrend(&t.raw);
+    let parts = split(&d, f.dt, f.cutoff);
+    SignalStats {
+        mean,
+        std,
+        long_term_share: parts.long_term_share,
+        long_term_std: mean_std(&parts.long).1,
+        short_term_std: mean_std(&parts.short).1,
+        dominant_periods: dominant_periods(&t.spectrum, 3),
+        autocorrelation_peak: first_peak(&autocorrelation(&d), f.dt).map(|(l, r)| [l, r]),
+    }
+}
+
+/// The pressure's long-term share, and its long-term std over |mean|.
+fn long_term_evidence(p: &Trace, f: &Frame) -> (f64, f64) {
+    let s = stats(p, f);
+    let scale = s.mean.abs();
+    let amplitude = if scale > 0.0 {
+        s.long_term_std / scale
+    } else {
+        0.0
+    };
+    (s.long_term_share, amplitude)
+}
+
+fn raceway_stats(
+    on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
+    tuyere: Option<&Tuyere>,
+) -> Option<Raceway> {
+    let depth = on_base("raceway_depth")?;
+    let height = on_base("raceway_height")?;
+    let volume = on_base("raceway_volume")?;
+    let (dm, ds) = mean_std(&depth);
+    let (hm, hs) = mean_std(&height);
+    let (vm, vs) = mean_std(&volume);
+    let open = depth.iter().filter(|&&d| d > 0.0).count() as f64 / depth.len() as f64;
+    let nomura = tuyere.and_then(Nomura::of);
+    Some(Raceway {
+        depth_mean: dm,
+        depth_std: ds,
+        height_mean: hm,
+        height_std: hs,
+        volume_mean: vm,
+        volume_std: vs,
+        open_fraction: open,
+        depth_over_nomura: nomura.as_ref().map(|n| dm / n.depth_dem),
+        depth_over_nomura_drag: nomura.as_ref().map(|n| dm / n.depth_drag),
+        nomura,
+    })
+}
+
+/// The burden's statistics and its smoothed descent; `None` when it does not descend.
+fn burden_stats(descent: &[f64], f: &Frame, th: &Thresholds) -> (Option<Burden>, Option<Vec<f64>>) {
+    let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
+        return (None, None);
+    }
+    let (mean, _) = mean_std(&finite);
+    let period = 1.0 / f.cutoff;
+    let smoothing = th.stop_smoothing * period;
+    let smoothed = moving_mean(descent, ((smoothing / f.dt).round() as usize).max(1));
+    if mean <= 0.0 {
+        return (None, Some(smoothed));
+    }
+    let min_duration = th.stop_duration * period;
+    let s: Stoppages = stoppages(
+        descent,
+        f.dt,
+        mean,
+        th.stop_fraction,
+        min_duration,
+        smoothing,
+    );
+    let burden = Burden {
+        mean_descent: mean,
+        stoppages: s.count,
+        stopped_fraction: s.stopped_fraction,
+        episodes: s.episodes,
+        threshold: s.threshold,
+        min_duration,
+        smoothing,
+    };
+    (Some(burden), Some(smoothed))
+}
+
+/// Writes `value` as pretty JSON to `path` through a temporary file, so that a failed write
+/// leaves no half-written file.
+pub fn write_json_atomic(path: &Path, value: &impl Serialize) -> Result<(), AnalysisError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| AnalysisError::write(path, e))?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Writes `bytes` to `path` through a sibling temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AnalysisError> {
+    let mut tmp = PathBuf::from(path);
+    tmp.as_mut_os_string().push(".tmp");
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            AnalysisError::write(path, e)
+        })
+}

@@ -1,0 +1,127 @@
+//! Stoppages of the burden descent: the paper's "stoppage of burden descent ... followed by burden
+//! slip", as episodes in the `burden_descent` series.
+//!
+//! The descent is first smoothed by a centred moving mean (the particles above the roof are few,
+//! and their mean velocity at one row is noisy). An episode is a run of samples whose smoothed
+//! descent lies below `fraction` of the window's mean descent, lasting at least `min_duration`.
+//! A `NaN` sample (no particle above the roof) ends no episode and starts none.
+
+use serde::Serialize;
+
+/// The stoppages found in a window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stoppages {
+    /// Number of episodes.
+    pub count: usize,
+    /// Time in episodes over the window's length, 0..1.
+    pub stopped_fraction: f64,
+    /// Each episode's [start, end], s from the window's start.
+    pub episodes: Vec<[f64; 2]>,
+    /// The descent threshold, m/s.
+    pub threshold: f64,
+}
+
+/// Centred moving mean over `width` samples (fewer at the ends), skipping `NaN`s; `NaN` where a
+/// whole stretch is `NaN`.
+pub fn moving_mean(x: &[f64], width: usize) -> Vec<f64> {
+    let h = width / 2;
+    (0..x.len())
+        .map(|i| {
+            let part = &x[i.saturating_sub(h)..(i + h + 1).min(x.len())];
+            let (s, n) = part
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+            if n > 0 {
+                s / n as f64
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
+/// Finds the stoppages in `descent` (m/s, positive downward) sampled every `dt` s, below
+/// `fraction · mean` for at least `min_duration` s after smoothing over `smoothing` s.
+pub fn stoppages(
+    descent: &[f64],
+    dt: f64,
+    mean: f64,
+    fraction: f64,
+    min_duration: f64,
+    smoothing: f64,
+) -> Stoppages {
+    let width = ((smoothing / dt).round() as usize).max(1);
+    let smooth = moving_mean(descent, width);
+    let threshold = fraction * mean;
+    let mut episodes = Vec::new();
+    let mut start: Option<usize> = None;
+    let close = |s: usize, e: usize, out: &mut Vec<[f64; 2]>| {
+        if (e - s) as f64 * dt >= min_duration {
+            out.push([s as f64 * dt, e as f64 * dt]);
+        }
+    };
+    for (i, &v) in smooth.iter().enumerate() {
+        match (start, v.is_finite() && v < threshold) {
+            (None, true) => start = Some(i),
+            (Some(s), false) if v.is_finite() => {
+                close(s, i, &mut episodes);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        close(s, smooth.len(), &mut episodes);
+    }
+    let stopped: f64 = episodes.iter().map(|e| e[1] - e[0]).sum();
+    Stoppages {
+        count: episodes.len(),
+        stopped_fraction: stopped / (smooth.len() as f64 * dt),
+        episodes,
+        threshold,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A descent of 2 mm/s with three planted stops (0.10, 0.05 and 0.20 s long) and one blip too
+    /// short to count (0.01 s), sampled every 1 ms over 2 s, with ±0.5 mm/s of alternating noise:
+    /// three episodes, stopped for 0.35 of 2 s.
+    #[test]
+    fn planted_stoppages_are_found() {
+        let dt = 1e-3;
+        let stops = [(0.3, 0.4), (0.8, 0.85), (1.2, 1.4), (1.7, 1.71)];
+        let x: Vec<f64> = (0..2000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                let stopped = stops.iter().any(|&(a, b)| t >= a - 1e-9 && t < b - 1e-9);
+                let noise = if i % 2 == 0 { 5e-4 } else { -5e-4 };
+                if stopped {
+                    noise * 0.1
+                } else {
+                    2e-3 + noise
+                }
+            })
+            .collect();
+        let s = stoppages(&x, dt, 2e-3, 0.2, 0.025, 0.004);
+        assert_eq!(s.count, 3, "{:?}", s.episodes);
+        assert!(
+            (s.stopped_fraction - 0.35 / 2.0).abs() < 0.005,
+            "{}",
+            s.stopped_fraction
+        );
+        assert!((s.episodes[2][0] - 1.2).abs() < 0.003, "{:?}", s.episodes);
+    }
+
+    #[test]
+    fn steady_descent_has_no_stoppage_and_nan_breaks_nothing() {
+        let mut x = vec![1e-3; 1000];
+        x[400..420].iter_mut().for_each(|v| *v = f64::NAN);
+        let s = stoppages(&x, 1e-3, 1e-3, 0.2, 0.02, 0.005);
+        assert_eq!(s.count, 0);
+        assert_eq!(s.stopped_fraction, 0.0);
+    }
+}

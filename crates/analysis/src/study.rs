@@ -1,0 +1,160 @@
+//! A study's collected results: one row per case of a sweep, `sweep.csv`, and what its regime
+//! map and its efficiency plot are drawn from.
+
+use crate::analyze::{write_atomic, Analysis};
+use crate::verdict::Verdict;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One axis of a sweep: a dotted scenario key and its values as written in the sweep file.
+#[derive(Debug, Clone, Serialize)]
+pub struct Axis {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+/// What a finished case's analysis says, for the study's table.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseResult {
+    pub verdict: Verdict,
+    /// Of the pressure; `null` without a probe.
+    pub long_term_share: Option<f64>,
+    pub pressure_kinetic_correlation: Option<f64>,
+    pub efficiency: Option<f64>,
+    /// E_b^in over the analysis window, J, and per second of it, W.
+    pub blast_energy: Option<f64>,
+    pub blast_power: Option<f64>,
+    pub depth_mean: Option<f64>,
+}
+
+impl CaseResult {
+    pub fn of(a: &Analysis) -> CaseResult {
+        let length = a.window[1] - a.window[0];
+        CaseResult {
+            verdict: a.verdict,
+            long_term_share: a.pressure.as_ref().map(|p| p.long_term_share),
+            pressure_kinetic_correlation: a.pressure_kinetic_correlation,
+            efficiency: a.efficiency,
+            blast_energy: a.energy.as_ref().map(|e| e.blast_energy),
+            blast_power: a.energy.as_ref().map(|e| e.blast_energy / length),
+            depth_mean: a.raceway.as_ref().map(|r| r.depth_mean),
+        }
+    }
+}
+
+/// One case of a study.
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    /// The case's directory name under `cases/`.
+    pub name: String,
+    /// Its value on each axis, in axis order, as written in the sweep file.
+    pub values: Vec<String>,
+    /// `pending`, `running`, `completed`, `interrupted`, `failed`, or `analysis failed`.
+    pub status: String,
+    pub result: Option<CaseResult>,
+    /// Why it failed, when it did.
+    pub error: Option<String>,
+}
+
+/// The columns of `sweep.csv` after `case` and the axis keys.
+pub const RESULT_COLUMNS: [&str; 8] = [
+    "status",
+    "verdict",
+    "long_term_share",
+    "pressure_kinetic_correlation",
+    "efficiency",
+    "blast_energy",
+    "depth_mean",
+    "blast_power",
+];
+
+/// The text of `sweep.csv`: `case`, one column per axis key, then [`RESULT_COLUMNS`]; empty
+/// fields where a case has no value.
+pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
+    let mut out = String::from("case");
+    for a in axes {
+        out.push(',');
+        out.push_str(&a.key);
+    }
+    for c in RESULT_COLUMNS {
+        out.push(',');
+        out.push_str(c);
+    }
+    out.push('\n');
+    let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+    for c in cases {
+        out.push_str(&c.name);
+        for v in &c.values {
+            let _ = write!(out, ",{}", v.replace(',', ";"));
+        }
+        let r = c.result.as_ref();
+        let _ = writeln!(
+            out,
+            ",{},{},{},{},{},{},{},{}",
+            c.status,
+            r.map_or(String::new(), |r| r.verdict.to_string()),
+            num(r.and_then(|r| r.long_term_share)),
+            num(r.and_then(|r| r.pressure_kinetic_correlation)),
+            num(r.and_then(|r| r.efficiency)),
+            num(r.and_then(|r| r.blast_energy)),
+            num(r.and_then(|r| r.depth_mean)),
+            num(r.and_then(|r| r.blast_power)),
+        );
+    }
+    out
+}
+
+/// Writes `sweep.csv` atomically.
+pub fn write_csv(path: &Path, axes: &[Axis], cases: &[Case]) -> Result<(), crate::AnalysisError> {
+    write_atomic(path, csv(axes, cases).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_has_the_contract_columns() {
+        let axes = vec![Axis {
+            key: "gas.inlet.0.diameter".into(),
+            values: vec!["0.008".into(), "0.012".into()],
+        }];
+        let cases = vec![
+            Case {
+                name: "d0.008".into(),
+                values: vec!["0.008".into()],
+                status: "completed".into(),
+                result: Some(CaseResult {
+                    verdict: Verdict::Stable,
+                    long_term_share: Some(0.25),
+                    pressure_kinetic_correlation: Some(-0.5),
+                    efficiency: Some(0.01),
+                    blast_energy: Some(12.0),
+                    blast_power: Some(6.0),
+                    depth_mean: Some(0.1),
+                }),
+                error: None,
+            },
+            Case {
+                name: "d0.012".into(),
+                values: vec!["0.012".into()],
+                status: "pending".into(),
+                result: None,
+                error: None,
+            },
+        ];
+        let text = csv(&axes, &cases);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[0],
+            "case,gas.inlet.0.diameter,status,verdict,long_term_share,\
+             pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power"
+        );
+        assert_eq!(
+            lines[1],
+            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6"
+        );
+        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,");
+    }
+}

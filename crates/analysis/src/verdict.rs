@@ -1,0 +1,276 @@
+//! The stability verdict and the table of its thresholds (documented in `docs/analysis.md`;
+//! each can be set on the command line as `--threshold NAME=VALUE`).
+//!
+//! The criteria are the paper's two signatures of an unstable raceway (its conclusions 1 and 2):
+//! a long-term fluctuation of the pressure in front of the tuyere on top of the short-term one,
+//! and repeated stoppages of the burden descent. Either one makes the verdict "unstable": the
+//! paper reads each alone as the raceway's unsteadiness (its Fig. 4 from the pressure alone, its
+//! Figs. 6 and 8 from the particles' motion).
+
+use serde::{Deserialize, Serialize};
+
+/// Every threshold of the verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Thresholds {
+    /// A raceway exists when the cavity is open (depth > 0) in at least this fraction of the
+    /// window's samples.
+    pub open_fraction: f64,
+    /// ... and its mean depth is at least this many tuyere diameters.
+    pub min_depth: f64,
+    /// The long-term fluctuation is present when the share of the detrended pressure variance
+    /// below the cutoff is at least this ...
+    pub long_term_share: f64,
+    /// ... and the long-term part's standard deviation is at least this fraction of the mean
+    /// pressure (so that a quiet signal's slow wander does not count).
+    pub long_term_amplitude: f64,
+    /// The burden is stopped while its smoothed descent is below this fraction of the window's
+    /// mean descent ...
+    pub stop_fraction: f64,
+    /// ... for at least this many cutoff periods (1/f_c) ...
+    pub stop_duration: f64,
+    /// ... after a centred moving mean over this many cutoff periods.
+    pub stop_smoothing: f64,
+    /// Stoppages are repeated when there are at least this many ...
+    pub min_stoppages: f64,
+    /// ... covering at least this fraction of the window.
+    pub min_stopped_fraction: f64,
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Thresholds {
+            open_fraction: 0.5,
+            min_depth: 1.0,
+            long_term_share: 0.5,
+            long_term_amplitude: 0.05,
+            stop_fraction: 0.2,
+            stop_duration: 0.5,
+            stop_smoothing: 0.25,
+            min_stoppages: 2.0,
+            min_stopped_fraction: 0.05,
+        }
+    }
+}
+
+impl Thresholds {
+    /// The names, as `--threshold` takes them, in table order.
+    pub const NAMES: [&'static str; 9] = [
+        "open_fraction",
+        "min_depth",
+        "long_term_share",
+        "long_term_amplitude",
+        "stop_fraction",
+        "stop_duration",
+        "stop_smoothing",
+        "min_stoppages",
+        "min_stopped_fraction",
+    ];
+
+    fn slot(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "open_fraction" => &mut self.open_fraction,
+            "min_depth" => &mut self.min_depth,
+            "long_term_share" => &mut self.long_term_share,
+            "long_term_amplitude" => &mut self.long_term_amplitude,
+            "stop_fraction" => &mut self.stop_fraction,
+            "stop_duration" => &mut self.stop_duration,
+            "stop_smoothing" => &mut self.stop_smoothing,
+            "min_stoppages" => &mut self.min_stoppages,
+            "min_stopped_fraction" => &mut self.min_stopped_fraction,
+            _ => return None,
+        })
+    }
+
+    /// Applies one `NAME=VALUE`; the error says what is wrong with it.
+    pub fn set(&mut self, assignment: &str) -> Result<(), String> {
+        let (name, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| format!("`{assignment}` is not NAME=VALUE"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| format!("{name}: `{value}` is not a number"))?;
+        if !value.is_finite() || value < 0.0 {
+            return Err(format!("{name}: {value} is not a finite number ≥ 0"));
+        }
+        let names = Self::NAMES.join(", ");
+        let slot = self
+            .slot(name.trim())
+            .ok_or_else(|| format!("no threshold `{name}`; there are {names}"))?;
+        *slot = value;
+        Ok(())
+    }
+}
+
+/// The three verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    Stable,
+    Unstable,
+    /// No raceway formed.
+    None,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Verdict::Stable => "stable",
+            Verdict::Unstable => "unstable",
+            Verdict::None => "none",
+        })
+    }
+}
+
+/// The measured quantities that the verdict reads.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Evidence {
+    /// Fraction of samples with an open cavity; `None` without the raceway columns.
+    pub open_fraction: Option<f64>,
+    /// Mean depth in tuyere diameters; `None` without a tuyere.
+    pub depth_in_diameters: Option<f64>,
+    /// The pressure's long-term share and long-term std over |mean|; `None` without a probe.
+    pub long_term: Option<(f64, f64)>,
+    /// Stoppage count and stopped fraction; `None` without a descending burden.
+    pub stoppages: Option<(usize, f64)>,
+}
+
+/// The verdict and its reasons, one sentence each, with the numbers against the thresholds.
+pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>) {
+    let mut reasons = Vec::new();
+    let Some(open) = e.open_fraction else {
+        reasons.push("the series has no raceway columns (no tuyere): no raceway to judge".into());
+        return (Verdict::None, reasons);
+    };
+    if open < th.open_fraction {
+        reasons.push(format!(
+            "the cavity is open in {:.0}% of the window, under the {:.0}% a raceway needs \
+             (open_fraction)",
+            100.0 * open,
+            100.0 * th.open_fraction
+        ));
+        return (Verdict::None, reasons);
+    }
+    if let Some(d) = e.depth_in_diameters.filter(|&d| d < th.min_depth) {
+        reasons.push(format!(
+            "the mean depth is {d:.2} tuyere diameters, under the {:.2} a raceway needs \
+             (min_depth)",
+            th.min_depth
+        ));
+        return (Verdict::None, reasons);
+    }
+    let long = long_term_reason(e, th, &mut reasons);
+    let stops = stoppage_reason(e, th, &mut reasons);
+    let verdict = if long || stops {
+        Verdict::Unstable
+    } else {
+        Verdict::Stable
+    };
+    (verdict, reasons)
+}
+
+/// Whether the long-term fluctuation is present, with its reason.
+fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
+    let Some((share, amplitude)) = e.long_term else {
+        reasons.push("no pressure probe: the long-term fluctuation is not judged".into());
+        return false;
+    };
+    let present = share >= th.long_term_share && amplitude >= th.long_term_amplitude;
+    reasons.push(format!(
+        "{}: {:.0}% of the pressure's variance is long-term (long_term_share {:.0}%), with a \
+         long-term amplitude of {:.1}% of the mean pressure (long_term_amplitude {:.1}%)",
+        if present {
+            "long-term fluctuation present"
+        } else {
+            "no long-term fluctuation"
+        },
+        100.0 * share,
+        100.0 * th.long_term_share,
+        100.0 * amplitude,
+        100.0 * th.long_term_amplitude
+    ));
+    present
+}
+
+/// Whether the burden stops repeatedly, with its reason.
+fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
+    let Some((count, fraction)) = e.stoppages else {
+        reasons.push("the burden does not descend on average: stoppages are not judged".into());
+        return false;
+    };
+    let present = count as f64 >= th.min_stoppages && fraction >= th.min_stopped_fraction;
+    reasons.push(format!(
+        "{}: {count} stoppages of the burden descent (min_stoppages {}), stopped {:.0}% of the \
+         window (min_stopped_fraction {:.0}%)",
+        if present {
+            "repeated burden stoppages"
+        } else {
+            "no repeated burden stoppages"
+        },
+        th.min_stoppages,
+        100.0 * fraction,
+        100.0 * th.min_stopped_fraction
+    ));
+    present
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn evidence() -> Evidence {
+        Evidence {
+            open_fraction: Some(1.0),
+            depth_in_diameters: Some(10.0),
+            long_term: Some((0.2, 0.01)),
+            stoppages: Some((0, 0.0)),
+        }
+    }
+
+    #[test]
+    fn quiet_raceway_is_stable() {
+        let (v, r) = judge(&evidence(), &Thresholds::default());
+        assert_eq!(v, Verdict::Stable, "{r:?}");
+        assert_eq!(r.len(), 2);
+    }
+
+    #[test]
+    fn either_signature_makes_it_unstable() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        e.long_term = Some((0.7, 0.08));
+        assert_eq!(judge(&e, &th).0, Verdict::Unstable);
+        // A large share of a tiny fluctuation is not one.
+        e.long_term = Some((0.7, 0.01));
+        assert_eq!(judge(&e, &th).0, Verdict::Stable);
+        e.stoppages = Some((3, 0.2));
+        assert_eq!(judge(&e, &th).0, Verdict::Unstable);
+        // One stoppage is not repeated.
+        e.stoppages = Some((1, 0.2));
+        assert_eq!(judge(&e, &th).0, Verdict::Stable);
+    }
+
+    #[test]
+    fn no_cavity_is_none() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        e.open_fraction = Some(0.3);
+        assert_eq!(judge(&e, &th).0, Verdict::None);
+        e.open_fraction = Some(1.0);
+        e.depth_in_diameters = Some(0.5);
+        assert_eq!(judge(&e, &th).0, Verdict::None);
+        e.open_fraction = None;
+        assert_eq!(judge(&e, &th).0, Verdict::None);
+    }
+
+    #[test]
+    fn thresholds_are_set_by_name() {
+        let mut th = Thresholds::default();
+        th.set("long_term_share=0.6").unwrap();
+        assert_eq!(th.long_term_share, 0.6);
+        assert!(th.set("nope=1").unwrap_err().contains("open_fraction"));
+        assert!(th.set("min_depth=x").is_err());
+        assert!(th.set("min_depth=-1").is_err());
+        assert!(th.set("min_depth").is_err());
+    }
+}
