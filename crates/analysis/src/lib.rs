@@ -8,6 +8,10 @@
 pub mod analyze;
 pub mod burden;
 pub mod error;
+pub mod outputs;
+pub mod particles;
+pub mod plots;
+pub mod report;
 pub mod scale;
 pub mod series;
 pub mod signal;
@@ -16,4 +20,5 @@ pub mod verdict;
 
 pub use analyze::{analyze, Analysis, Options, Traces};
 pub use error::AnalysisError;
+pub use outputs::analyze_and_write;
 pub use verdict::{Thresholds, Verdict};

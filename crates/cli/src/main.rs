@@ -1,6 +1,8 @@
 //! `raceway`: the command line. Parses arguments, sets up threads and the progress bar, and maps
 //! failures to exit codes: 2 for bad input, 1 for a failure during the run.
 
+mod analyze;
+
 use clap::{Parser, Subcommand};
 use gas::{BoxFace, FaceBc};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -54,6 +56,28 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The stability verdict, statistics, plots and report of a run.
+    Analyze {
+        dir: PathBuf,
+        /// Start of the window, s (default: full blast plus the efficiency margin).
+        #[arg(long)]
+        from: Option<f64>,
+        /// End of the window, s (default: the end of the series).
+        #[arg(long)]
+        to: Option<f64>,
+        /// Between long-term and short-term fluctuation, Hz (default: from the tuyere diameter).
+        #[arg(long)]
+        cutoff: Option<f64>,
+        /// The pressure probe (default: the first).
+        #[arg(long)]
+        probe: Option<String>,
+        /// Override a threshold of the verdict, e.g. long_term_share=0.6 (docs/analysis.md).
+        #[arg(long = "threshold", value_name = "NAME=VALUE")]
+        thresholds: Vec<String>,
+        /// Times of the particle pictures, s, comma-separated (default: four across the window).
+        #[arg(long, value_delimiter = ',')]
+        pictures: Option<Vec<f64>>,
+    },
     /// Validate a scenario and print the derived numbers, without running.
     Check {
         scenario: PathBuf,
@@ -78,6 +102,23 @@ fn main() -> ExitCode {
             quiet,
         } => resume_command(&dir, end_time, threads, quiet),
         Command::Check { scenario, sets } => check_command(&scenario, &sets),
+        Command::Analyze {
+            dir,
+            from,
+            to,
+            cutoff,
+            probe,
+            thresholds,
+            pictures,
+        } => analyze::command(&analyze::Args {
+            dir: &dir,
+            from,
+            to,
+            cutoff,
+            probe,
+            thresholds: &thresholds,
+            pictures,
+        }),
     }
 }
 
