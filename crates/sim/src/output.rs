@@ -114,6 +114,17 @@ impl Csv {
     }
 }
 
+/// What the latest `series.csv` row said, for the log line of a run off a terminal.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RowSummary {
+    /// J.
+    pub kinetic_energy: f64,
+    /// The first probe's gauge pressure, Pa.
+    pub pressure: Option<f64>,
+    /// The raceway's depth, m.
+    pub raceway_depth: Option<f64>,
+}
+
 /// All the files of one run directory.
 pub struct Writers {
     series: Csv,
@@ -251,13 +262,20 @@ impl Writers {
         })
     }
 
+    /// Writes one row of `series.csv` and returns the few of its values that the run's log
+    /// line shows.
     pub fn series_row(
         &mut self,
         sys: &System,
         e: &Energy,
         gas: Option<&Coupling>,
-    ) -> Result<(), OutputError> {
+    ) -> Result<RowSummary, OutputError> {
         let n = sys.particles.len();
+        let mut summary = RowSummary {
+            kinetic_energy: e.kinetic(),
+            pressure: None,
+            raceway_depth: None,
+        };
         let blast = gas.map_or(0.0, Coupling::blast_energy);
         let (probes, followed) = (&self.probes, self.raceway);
         self.series.row(|w| {
@@ -289,15 +307,19 @@ impl Writers {
                     ",{},{},{},{descent}",
                     cavity.depth, cavity.height, cavity.volume
                 )?;
+                summary.raceway_depth = Some(cavity.depth);
             }
             if let Some(c) = gas {
                 for x in probes {
-                    write!(w, ",{}", c.pressure_at(*x))?;
+                    let p = c.pressure_at(*x);
+                    summary.pressure.get_or_insert(p);
+                    write!(w, ",{p}")?;
                 }
             }
             Ok(())
         })?;
-        self.series.flush()
+        self.series.flush()?;
+        Ok(summary)
     }
 
     pub fn track_rows(&mut self, sys: &System) -> Result<(), OutputError> {
@@ -334,7 +356,8 @@ impl Writers {
                 )
             })?;
         }
-        Ok(())
+        // Flushed at every time, as series.csv is, so that a killed run's tracks keep up.
+        csv.flush()
     }
 
     /// Writes `particles_NNNNNN.vtp` and, with gas, `gas_NNNNNN.vtr`, and adds them to their

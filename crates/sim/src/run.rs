@@ -4,7 +4,7 @@ use crate::build::{Derived, Prepared};
 use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState, RunStart};
 use crate::coupling::{Coupling, GasFailure};
 use crate::efficiency::Recorder;
-use crate::output::{write_json, OutputError, Writers};
+use crate::output::{write_json, OutputError, RowSummary, Writers};
 use crate::raceway;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sources::Sources;
@@ -14,12 +14,19 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// What a progress display needs.
+/// What a progress display or a log line needs.
 #[derive(Debug, Clone, Copy)]
-pub struct Progress {
+pub struct Progress<'a> {
     pub time: f64,
     pub end_time: f64,
     pub particle_steps_per_second: f64,
+    /// Simulated seconds per wall second since this process started the run.
+    pub simulated_per_wall_second: f64,
+    pub particles: usize,
+    /// From the latest `series.csv` row.
+    pub latest: RowSummary,
+    /// The first probe's name, whose pressure `latest` holds.
+    pub probe: Option<&'a str>,
 }
 
 /// Why a run stopped early.
@@ -91,15 +98,56 @@ impl Schedule {
         })
     }
 
-    /// True once per interval, at the first step within half a step of the due time.
+    /// True once per interval, at the first step within half a step of the due time. An
+    /// interval tiny against the step makes a row at every step; it must not spin: past a
+    /// thousand intervals the due time jumps to the first multiple beyond the step, and an
+    /// interval below the resolution of the time moves it just past the step.
     fn due(&mut self, t: f64, dt: f64) -> bool {
-        if t + 0.5 * dt < self.next {
+        let target = t + 0.5 * dt;
+        if target < self.next {
             return false;
         }
-        while self.next <= t + 0.5 * dt {
-            self.next += self.interval;
+        if target - self.next > 1000.0 * self.interval {
+            self.next = ((target / self.interval).floor() + 1.0) * self.interval;
+        }
+        while self.next <= target {
+            let stepped = self.next + self.interval;
+            self.next = if stepped > self.next {
+                stepped
+            } else {
+                target.next_up()
+            };
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Schedule;
+
+    /// Due at 0, then at the first step within half a step of each multiple of the interval.
+    #[test]
+    fn schedule_falls_on_the_nearest_step() {
+        let mut s = Schedule::new(1e-3).unwrap();
+        let dt = 3e-4;
+        let due: Vec<usize> = (0..12).filter(|&k| s.due(k as f64 * dt, dt)).collect();
+        // Steps at 0, 0.9, 2.1, 3.0 ms (within 0.15 ms of 0, 1, 2, 3 ms).
+        assert_eq!(due, vec![0, 3, 7, 10]);
+    }
+
+    /// An interval of 1e-300 s against a step of 1e-6 s is due at every step and returns at
+    /// once (it spun for ever before).
+    #[test]
+    fn a_tiny_interval_does_not_spin() {
+        for interval in [1e-300, 1e-12, f64::MIN_POSITIVE] {
+            let mut s = Schedule::new(interval).unwrap();
+            for k in 0..5 {
+                let t = 1.0 + k as f64 * 1e-6;
+                assert!(s.due(t, 1e-6), "{interval}: step {k}");
+                assert!(!s.due(t, 1e-6), "{interval}: due twice at step {k}");
+            }
+        }
     }
 }
 
@@ -134,7 +182,7 @@ pub fn run(
     sc: &Scenario,
     prepared: Prepared,
     out: &Path,
-    progress: &mut dyn FnMut(&Progress),
+    progress: &mut dyn FnMut(&Progress<'_>),
     stop: &AtomicBool,
 ) -> Result<Outcome, RunError> {
     let Prepared {
@@ -181,7 +229,7 @@ pub fn run(
 pub fn resume(
     dir: &Path,
     end_time: Option<f64>,
-    progress: &mut dyn FnMut(&Progress),
+    progress: &mut dyn FnMut(&Progress<'_>),
     stop: &AtomicBool,
 ) -> Result<(Scenario, Outcome), RunError> {
     let ck = checkpoint::read(&dir.join(checkpoint::FILE)).map_err(RunError::Checkpoint)?;
@@ -189,6 +237,11 @@ pub fn resume(
         .map_err(RunError::Scenario)?;
     let state = ck.run;
     if let Some(t) = end_time {
+        if !t.is_finite() {
+            return Err(RunError::Scenario(
+                sc.error("--end-time", format!("{t} is not a finite time in s")),
+            ));
+        }
         sc.run.end_time = t;
     }
     let system = dem::System::from_state(state.config, ck.system);
@@ -244,20 +297,23 @@ impl Simulation {
     /// The loop: due outputs at the current time, a checkpoint if due, then one step.
     fn drive(
         mut self,
-        progress: &mut dyn FnMut(&Progress),
+        progress: &mut dyn FnMut(&Progress<'_>),
         stop: &AtomicBool,
     ) -> Result<Outcome, RunError> {
         let dt = self.derived.dt;
         let started = Instant::now();
         let mut last_report = Instant::now();
         let mut failure = None;
+        let (t_started, mut latest) = (self.system.time(), RowSummary::default());
+        let probe = self.sc.probes.first().map(|p| p.name.clone());
         loop {
             let t = self.system.time();
             self.efficiency
                 .observe(&self.sc, (&self.system, self.coupling.as_ref()), dt);
             if self.series.due(t, dt) {
                 let e = self.system.energy();
-                self.writers
+                latest = self
+                    .writers
                     .series_row(&self.system, &e, self.coupling.as_ref())?;
                 self.last_row = Some(self.system.steps());
             }
@@ -290,11 +346,17 @@ impl Simulation {
             }
             if last_report.elapsed() > Duration::from_millis(200) {
                 last_report = Instant::now();
+                let time = self.system.time();
                 progress(&Progress {
-                    time: self.system.time(),
+                    time,
                     end_time: self.sc.run.end_time,
                     particle_steps_per_second: self.particle_steps
                         / self.stepping.as_secs_f64().max(1e-12),
+                    simulated_per_wall_second: (time - t_started)
+                        / started.elapsed().as_secs_f64().max(1e-12),
+                    particles: self.system.particles.len(),
+                    latest,
+                    probe: probe.as_deref(),
                 });
             }
         }
@@ -387,6 +449,45 @@ fn advance(
         c.before_dem_step(system, dt).map_err(RunError::Gas)?;
     }
     system.step(dt).map_err(RunError::Diverged)
+}
+
+/// A measured estimate of a run's wall time (for `raceway check`).
+#[derive(Debug, Clone, Copy)]
+pub struct WallEstimate {
+    /// Steps timed, and their mean wall time, s.
+    pub steps_timed: u64,
+    pub seconds_per_step: f64,
+    /// The whole run at that rate, s.
+    pub total_seconds: f64,
+}
+
+/// Steps the prepared model for about `budget` of wall time (at least 20 steps, so that the gas
+/// takes a step or more) and extrapolates to the run's steps. The model's first steps stand
+/// for the whole run: a loose fill is cheaper than the bed it packs into, and a gas before its
+/// blast cheaper than a blown one, so for such a scenario this is a lower bound.
+pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEstimate, RunError> {
+    let Prepared {
+        mut system,
+        mut coupling,
+        mut sources,
+        derived,
+        ..
+    } = prepared;
+    let dt = derived.dt;
+    let remaining = derived.steps.saturating_sub(system.steps());
+    let started = Instant::now();
+    let mut n = 0;
+    while n < remaining && (n < 20 || started.elapsed() < budget) {
+        sources.before_dem_step(&mut system, dt);
+        advance(&mut system, coupling.as_mut(), dt)?;
+        n += 1;
+    }
+    let per_step = started.elapsed().as_secs_f64() / n.max(1) as f64;
+    Ok(WallEstimate {
+        steps_timed: n,
+        seconds_per_step: per_step,
+        total_seconds: per_step * remaining as f64,
+    })
 }
 
 fn write_summary(
