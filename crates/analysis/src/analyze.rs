@@ -378,11 +378,11 @@ fn trace(raw: &[f64], f: &Frame) -> Trace {
     }
 }
 
-/// Welch's segment: eight cutoff periods or an eighth of the window, whichever is longer, at
-/// most half the window (so that at least three segments overlap).
+/// Welch's segment: half the window, so that three segments overlap by half. The long-term
+/// periods are what the spectrum is read for, and they need the longest segments the average
+/// allows (the resolution is one over the segment's length).
 fn segment(f: &Frame) -> usize {
-    let periods = (8.0 / f.cutoff / f.dt).round() as usize;
-    periods.max(f.n / 8).min(f.n / 2)
+    f.n / 2
 }
 
 fn stats(t: &Trace, f: &Frame) -> SignalStats {

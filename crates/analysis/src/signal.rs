@@ -87,6 +87,9 @@ pub fn split(x: &[f64], dt: f64, cutoff: f64) -> Split {
     }
 }
 
+/// Zero-padding factor of Welch's segments.
+pub const PADDING: usize = 4;
+
 /// A one-sided power spectral density, (signal unit)²/Hz.
 #[derive(Debug, Clone)]
 pub struct Spectrum {
@@ -97,30 +100,34 @@ pub struct Spectrum {
 /// Welch's estimate of the spectrum of `x` (P. D. Welch, IEEE Trans. Audio Electroacoust. 15,
 /// 1967): Hann-windowed segments of `segment` samples overlapping by half, each detrended to its
 /// mean, their periodograms averaged. Scaled so that the power integrates (Σ P·Δf) to the
-/// variance of the signal.
+/// variance of the signal. Each segment is zero-padded to [`PADDING`] times its length: that
+/// does not sharpen the resolution (one over the segment's length) but samples the spectrum
+/// finely enough to place a peak within it.
 pub fn welch(x: &[f64], dt: f64, segment: usize) -> Spectrum {
     let l = segment.clamp(2, x.len().max(2));
+    let m = PADDING * l;
     let step = (l / 2).max(1);
     let window: Vec<f64> = (0..l)
         .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / l as f64).cos())
         .collect();
     let w2: f64 = window.iter().map(|w| w * w).sum();
-    let fft = FftPlanner::new().plan_fft_forward(l);
-    let bins = l / 2 + 1;
+    let fft = FftPlanner::new().plan_fft_forward(m);
+    let bins = m / 2 + 1;
     let mut power = vec![0.0; bins];
     let mut segments = 0;
-    let mut buf = vec![Complex::new(0.0, 0.0); l];
+    let mut buf = vec![Complex::new(0.0, 0.0); m];
     let mut start = 0;
     while start + l <= x.len() {
         let seg = &x[start..start + l];
         let mean = seg.iter().sum::<f64>() / l as f64;
+        buf.fill(Complex::new(0.0, 0.0));
         for (b, (v, w)) in buf.iter_mut().zip(seg.iter().zip(&window)) {
             *b = Complex::new((v - mean) * w, 0.0);
         }
         fft.process(&mut buf);
         for (k, p) in power.iter_mut().enumerate() {
             // One-sided: every bin but DC and Nyquist stands for its negative twin too.
-            let twice = if k == 0 || 2 * k == l { 1.0 } else { 2.0 };
+            let twice = if k == 0 || 2 * k == m { 1.0 } else { 2.0 };
             *p += twice * buf[k].norm_sqr() * dt / w2;
         }
         segments += 1;
@@ -129,7 +136,7 @@ pub fn welch(x: &[f64], dt: f64, segment: usize) -> Spectrum {
     for p in &mut power {
         *p /= segments.max(1) as f64;
     }
-    let df = 1.0 / (l as f64 * dt);
+    let df = 1.0 / (m as f64 * dt);
     Spectrum {
         frequency: (0..bins).map(|k| k as f64 * df).collect(),
         power,

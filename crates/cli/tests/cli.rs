@@ -64,13 +64,27 @@ fn bad_corpus_exits_2_without_output() {
     assert!(n >= 15);
 }
 
+/// True for a sweep file (a `base` key before any table): a study, not a scenario; the
+/// sweep tests check those.
+fn is_sweep(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .take_while(|l| !l.starts_with('['))
+        .any(|l| {
+            l.strip_prefix("base")
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        })
+}
+
 /// Every shipped example and every good corpus file validates.
 #[test]
 fn shipped_scenarios_check() {
     for dir in ["examples", "tests/scenarios/good"] {
         for entry in fs::read_dir(root().join(dir)).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "toml") {
+            let text = fs::read_to_string(&path).unwrap_or_default();
+            if path.extension().is_some_and(|e| e == "toml") && !is_sweep(&text) {
                 let out = raceway(&["check", path.to_str().unwrap()]);
                 assert!(
                     out.status.success(),
@@ -680,17 +694,43 @@ fn resume_rejects_bad_checkpoints() {
     other_format[8] = other_format[8].wrapping_add(1);
     fs::write(dir.join("checkpoint.bin"), &other_format).unwrap();
     expect("checkpoint format");
-    // The body starts with the writer's version string (length, then bytes).
+    // After the magic, format, length and CRC-32 (24 bytes) the body starts with the writer's
+    // version string (length, then bytes).
     let version = env!("CARGO_PKG_VERSION").as_bytes();
-    assert_eq!(&good[13..13 + version.len()], version);
-    let mut other_binary = good.clone();
-    other_binary[13] = b'9';
-    fs::write(dir.join("checkpoint.bin"), &other_binary).unwrap();
+    assert_eq!(&good[25..25 + version.len()], version);
+    let with_body = |body: &[u8]| {
+        let mut f = good[..12].to_vec();
+        f.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        f.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
+        f.extend_from_slice(body);
+        f
+    };
+    let mut body = good[24..].to_vec();
+    body[1] = b'9';
+    fs::write(dir.join("checkpoint.bin"), with_body(&body)).unwrap();
     expect("written by raceway 9");
-    let mut truncated = good;
+    // One byte flipped near the end, or in the particle data, fails the checksum.
+    for at in [good.len() - 3, good.len() / 2] {
+        let mut flipped = good.clone();
+        flipped[at] ^= 0x10;
+        fs::write(dir.join("checkpoint.bin"), &flipped).unwrap();
+        expect("checksum does not match");
+    }
+    let mut appended = good.clone();
+    appended.extend_from_slice(&[0u8; 1000]);
+    fs::write(dir.join("checkpoint.bin"), &appended).unwrap();
+    expect("cut short or added to");
+    let mut truncated = good.clone();
     truncated.truncate(truncated.len() / 2);
     fs::write(dir.join("checkpoint.bin"), &truncated).unwrap();
-    expect("damaged");
+    expect("cut short or added to");
+    fs::write(dir.join("checkpoint.bin"), &good).unwrap();
+    for t in ["nan", "inf"] {
+        let out = raceway(&["resume", d, "--quiet", "--end-time", t]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--end-time {t}: {err}");
+        assert!(err.contains("--end-time"), "{err}");
+    }
 }
 
 /// A run can start from another run's checkpoint (a prepared bed): the particles, their springs

@@ -1,10 +1,11 @@
 //! Checkpoints: everything a run needs to continue bit for bit, in one versioned file.
 //!
-//! The file is `MAGIC`, the format version (u32, little-endian), then a postcard body: the
-//! version of the binary that wrote it, the scenario text (overrides applied), the DEM state with
+//! The file is `MAGIC`, the format version (u32, little-endian), the body's length (u64) and its
+//! CRC-32 (u32), then a postcard body: the version of the binary that wrote it, the scenario text (overrides applied), the DEM state with
 //! its contact springs, the coupling with the gas solver, and the run loop's own state (schedules,
 //! file positions, sources, recorders). It is written to a temporary name and renamed, so a stop
-//! while writing leaves the previous checkpoint intact.
+//! while writing leaves the previous checkpoint intact; the length and checksum refuse a file
+//! damaged or changed after it was written, which the decoder alone could read as valid nonsense.
 
 use crate::coupling::Coupling;
 use crate::output::WritersState;
@@ -16,19 +17,23 @@ use std::path::Path;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 9;
+pub const FORMAT: u32 = 10;
 /// The oldest format still read. Format 4's neighbour lists were built with one skin for all
 /// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
 /// and 5 hold the coupling's footprint scratch, which is read and dropped; formats 4 to 6 lack
 /// the run's start ([`RunStart`]); formats 4 to 7 hold the pressure sweep's δp scratch
 /// ([`gas::with_sweep_dp_stored`]); formats 4 to 8 lack the gas steps per exchange, which were one
-/// ([`crate::coupling::CouplingParams::substeps`]).
+/// ([`crate::coupling::CouplingParams::substeps`]); formats 4 to 9 have no checksum and lack the
+/// derived blast numbers ([`derived_since_format_10`]).
 const OLDEST_FORMAT: u32 = 4;
 const FORMAT_UNIFORM_SKIN: u32 = 4;
 const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
 const FIRST_FORMAT_WITH_START: u32 = 7;
 const LAST_FORMAT_WITH_SWEEP_DP: u32 = 7;
 const FIRST_FORMAT_WITH_SUBSTEPS: u32 = 9;
+const FIRST_FORMAT_WITH_CHECKSUM: u32 = 10;
+/// Bytes before the body: magic, format, and from format 10 the body's length and CRC-32.
+const HEADER: usize = 8 + 4 + 8 + 4;
 
 thread_local! {
     /// The format of the checkpoint being read; [`FORMAT`] outside a read.
@@ -93,6 +98,7 @@ pub struct LoopState {
     pub wall_seconds: f64,
     /// The DEM configuration (box, walls, laws, skin) and the derived numbers (Δt) of the run.
     pub config: dem::Config,
+    #[serde(deserialize_with = "derived_since_format_10")]
     pub derived: crate::build::Derived,
     /// Budgets and latest batches of the discharges, feeds and consumes.
     pub sources: crate::sources::Sources,
@@ -131,6 +137,18 @@ fn start_since_format_7<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RunSta
         Ok(RunStart::default())
     } else {
         RunStart::deserialize(d)
+    }
+}
+
+/// Formats before 10 lack the derived blast numbers (tuyeres, full blast, margin): they read as
+/// empty, and [`crate::run::resume`] derives them again from the scenario.
+fn derived_since_format_10<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<crate::build::Derived, D::Error> {
+    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_CHECKSUM {
+        crate::build::DerivedBefore10::deserialize(d).map(Into::into)
+    } else {
+        crate::build::Derived::deserialize(d)
     }
 }
 
@@ -192,10 +210,13 @@ impl std::error::Error for CheckpointError {}
 /// Writes `ck` to `path` atomically.
 pub fn write(path: &Path, ck: &CheckpointRef) -> Result<(), CheckpointError> {
     let io_err = |e| CheckpointError::Io(path.to_path_buf(), e);
-    let mut bytes = MAGIC.to_vec();
-    bytes.extend_from_slice(&FORMAT.to_le_bytes());
     let body = postcard::to_stdvec(ck)
         .map_err(|e| CheckpointError::Corrupt(path.to_path_buf(), e.to_string()))?;
+    let mut bytes = Vec::with_capacity(HEADER + body.len());
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&FORMAT.to_le_bytes());
+    bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
     bytes.extend_from_slice(&body);
     let tmp = path.with_extension("bin.tmp");
     std::fs::write(&tmp, &bytes).map_err(io_err)?;
@@ -213,8 +234,9 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
     if !(OLDEST_FORMAT..=FORMAT).contains(&found) {
         return Err(CheckpointError::Format { path: p(), found });
     }
+    let body = body(&bytes, found).map_err(|e| CheckpointError::Corrupt(p(), e))?;
     // The binary version leads the body, so it can be checked before the rest is decoded.
-    let (binary, _): (String, _) = postcard::take_from_bytes(&bytes[12..])
+    let (binary, _): (String, _) = postcard::take_from_bytes(body)
         .map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))?;
     if binary != BINARY {
         return Err(CheckpointError::Binary {
@@ -222,7 +244,7 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
             found: binary,
         });
     }
-    let read = || reading(found, || postcard::from_bytes(&bytes[12..]));
+    let read = || reading(found, || postcard::from_bytes(body));
     let decode = || {
         if found <= LAST_FORMAT_WITH_SWEEP_DP {
             gas::with_sweep_dp_stored(read)
@@ -236,6 +258,30 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         decode()
     };
     decoded.map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))
+}
+
+/// The body of a checkpoint of format `found`: from format 10 it must be exactly as long as its
+/// header says and match its checksum.
+fn body(bytes: &[u8], found: u32) -> Result<&[u8], String> {
+    if found < FIRST_FORMAT_WITH_CHECKSUM {
+        return Ok(&bytes[12..]);
+    }
+    if bytes.len() < HEADER {
+        return Err(format!("{} bytes, shorter than its header", bytes.len()));
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
+    let body = &bytes[HEADER..];
+    if body.len() as u64 != len {
+        return Err(format!(
+            "its body is {} bytes where its header says {len}: the file was cut short or added to",
+            body.len()
+        ));
+    }
+    if crc32fast::hash(body) != crc {
+        return Err("its checksum does not match: it was changed after it was written".into());
+    }
+    Ok(body)
 }
 
 /// The particles of a checkpoint and the Verlet skin they were run with: a prepared bed that

@@ -256,6 +256,11 @@ pub fn resume(
         )));
     }
     let mut derived = state.derived;
+    (
+        derived.tuyeres,
+        derived.full_blast,
+        derived.efficiency_margin,
+    ) = crate::build::blast_numbers(&sc);
     // As `build::prepare` counts them, from where this run began.
     let start = state.start;
     derived.steps = crate::build::last_step((start.time, start.steps), sc.run.end_time, derived.dt);

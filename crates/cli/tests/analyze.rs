@@ -1,0 +1,227 @@
+//! `raceway analyze` end to end: known answers on synthetic runs, and bad input.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn raceway(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_raceway"))
+        .args(args)
+        .output()
+        .expect("run raceway")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Deterministic noise in [-1, 1) (a 64-bit LCG with Knuth's MMIX constants).
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// A synthetic laboratory run, 0 to 3 s at 1 ms, whose tap pressure is 1800 Pa plus a 1.5 Hz
+/// swing of `slow` Pa and uniform noise of ±`fast` Pa, and whose kinetic energy swings in
+/// anti-phase. The burden descends at 2 mm/s, stopping for 0.2 s at each of `stops` (s).
+fn synthetic_run(dir: &Path, slow: f64, fast: f64, stops: &[f64]) {
+    let mut noise = Noise(11);
+    let mut csv = String::from(
+        "time,particles,kinetic_energy,dissipated_energy,blast_energy,raceway_depth,\
+         raceway_height,raceway_volume,burden_descent,pressure_tap\n",
+    );
+    for i in 0..=3000 {
+        let t = i as f64 * 1e-3;
+        let phase = (2.0 * std::f64::consts::PI * 1.5 * t).sin();
+        let p = 1800.0 + slow * phase + fast * noise.next();
+        let ke = 0.08 - 0.01 * (slow / 200.0) * phase + 0.002 * noise.next();
+        let stopped = stops.iter().any(|&s| t >= s && t < s + 0.2);
+        let descent = if stopped { 0.0 } else { 2e-3 } + 2e-4 * noise.next();
+        let _ = writeln!(
+            csv,
+            "{t},60000,{ke},{},{},0.1,0.05,0.0002,{descent},{p}",
+            0.02 * t,
+            2.0 * t
+        );
+    }
+    fs::write(dir.join("series.csv"), csv).unwrap();
+    let summary = r#"{
+        "scenario": {"name": "synthetic", "domain": {"gravity": [0.0, 0.0, -9.81]}},
+        "derived": {
+            "full_blast": 0.8, "efficiency_margin": 0.2,
+            "tuyeres": [{"face": "x-", "center": [0.0, 0.025, 0.105], "diameter": 0.008,
+                         "blast_volume": 0.0133, "velocity": 284.0, "raceway_factor": 1650.0,
+                         "raceway_factor_drag": 3300.0, "dem_diameter": 0.006,
+                         "drag_diameter": 0.003}]
+        },
+        "efficiency": 0.011, "efficiency_window": [1.0, 3.0]
+    }"#;
+    fs::write(dir.join("summary.json"), summary).unwrap();
+}
+
+fn analysis(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(dir.join("analysis.json")).unwrap()).unwrap()
+}
+
+/// A large slow swing is a long-term fluctuation: unstable, with pressure and kinetic energy in
+/// anti-phase, over the default window from full blast plus the margin (1.0 s) to the end.
+#[test]
+fn long_term_swing_is_unstable() {
+    let dir = scratch("analyze-unstable");
+    synthetic_run(&dir, 200.0, 70.0, &[]);
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: unstable"),
+        "{stdout}"
+    );
+    let a = analysis(&dir);
+    assert_eq!(a["window"][0].as_f64(), Some(1.0));
+    assert!((a["window"][1].as_f64().unwrap() - 3.0).abs() < 1e-9);
+    assert!((a["cutoff"].as_f64().unwrap() - 8.754).abs() < 1e-3);
+    // Variances: 200²/2 = 20000 slow, 70²/3 = 1633 noise, of which about 2% below the cutoff.
+    let share = a["pressure"]["long_term_share"].as_f64().unwrap();
+    assert!((share - 0.925).abs() < 0.02, "{share}");
+    // Welch's segments are half the 2 s window, so its peak is placed only to within half its
+    // resolution of 1/(1 s): 1.5 ± 0.5 Hz. The autocorrelation's first peak gives the period
+    // itself, 1/1.5 Hz = 0.667 s.
+    let period = a["pressure"]["dominant_periods"][0].as_f64().unwrap();
+    assert!((1.0 / period - 1.5).abs() < 0.5, "{period}");
+    let lag = a["pressure"]["autocorrelation_peak"][0].as_f64().unwrap();
+    assert!((lag - 1.0 / 1.5).abs() < 0.01, "{lag}");
+    assert!(a["pressure_kinetic_correlation"].as_f64().unwrap() < -0.9);
+    // η over the window: 0.02 J/s of dissipation over 2 J/s of blast.
+    assert!((a["efficiency"].as_f64().unwrap() - 0.01).abs() < 1e-9);
+    // D_R = 0.315·1650^0.587·0.008 = 0.1950 m; the depth is 0.1 m.
+    let r = a["raceway"]["depth_over_nomura"].as_f64().unwrap();
+    assert!((r - 0.1 / 0.1950).abs() < 0.005, "{r}");
+    for file in ["report.html", "plots"] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+}
+
+/// Short-term noise alone is stable; planted stoppages of the burden make it unstable.
+#[test]
+fn noise_is_stable_and_repeated_stoppages_are_not() {
+    let dir = scratch("analyze-stable");
+    synthetic_run(&dir, 20.0, 150.0, &[]);
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: stable"),
+        "{stdout}"
+    );
+    assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(0));
+
+    let dir = scratch("analyze-stoppages");
+    synthetic_run(&dir, 20.0, 150.0, &[1.3, 1.9, 2.5]);
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: unstable"),
+        "{stdout}"
+    );
+    let b = &analysis(&dir)["burden"];
+    assert_eq!(b["stoppages"].as_u64(), Some(3), "{b}");
+    // Planted: 3 × 0.2 s of 2 s. The moving mean over w = 0.25/8.754 Hz = 28.6 ms turns each
+    // edge into a ramp from 0 to 2 mm/s across w, which crosses the threshold (0.2 × the mean of
+    // 1.4 mm/s = 0.28 mm/s, 0.14 of the ramp) 0.36·w inside the planted stop: each stoppage is
+    // 0.2 − 0.72·w = 0.1794 s long, 0.269 of the window in all.
+    let f = b["stopped_fraction"].as_f64().unwrap();
+    assert!((f - 0.269).abs() < 0.005, "{f}");
+    // A threshold from the command line changes the verdict and is recorded.
+    let out = raceway(&[
+        "analyze",
+        dir.to_str().unwrap(),
+        "--threshold",
+        "min_stoppages=4",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: stable"),
+        "{stdout}"
+    );
+    assert_eq!(
+        analysis(&dir)["thresholds"]["min_stoppages"].as_f64(),
+        Some(4.0)
+    );
+}
+
+/// Without a summary the quantities that need the scenario are null and the window is the
+/// whole series.
+#[test]
+fn without_a_summary_the_scenario_numbers_are_null() {
+    let dir = scratch("analyze-no-summary");
+    synthetic_run(&dir, 200.0, 70.0, &[]);
+    fs::remove_file(dir.join("summary.json")).unwrap();
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let a = analysis(&dir);
+    assert_eq!(a["window"][0].as_f64(), Some(0.0));
+    assert!(a["efficiency"].is_null());
+    assert!(a["raceway"]["depth_over_nomura"].is_null());
+}
+
+/// Each bad input exits 2 with one message naming the problem, and writes no analysis.
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = scratch("analyze-bad");
+    synthetic_run(&dir, 200.0, 70.0, &[]);
+    let d = dir.to_str().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (&["--from", "5"], "outside the series"),
+        (&["--from", "2", "--to", "1"], "empty"),
+        (&["--probe", "nope"], "no probe `nope`; it has tap"),
+        (&["--from", "2.9"], "too short for the cutoff"),
+        (&["--cutoff", "600"], "Nyquist"),
+        (&["--threshold", "bogus=1"], "no threshold `bogus`"),
+    ];
+    for (args, expect) in cases {
+        let mut all = vec!["analyze", d];
+        all.extend_from_slice(args);
+        let out = raceway(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expect), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(!dir.join("analysis.json").exists(), "{args:?}");
+    }
+    // A truncated last row, as a killed run could leave it, names its line.
+    let text = fs::read_to_string(dir.join("series.csv")).unwrap();
+    fs::write(dir.join("series.csv"), &text[..text.len() - 30]).unwrap();
+    let out = raceway(&["analyze", d]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("series.csv: line 3002"), "{stderr}");
+    // No series at all.
+    let empty = scratch("analyze-empty");
+    let out = raceway(&["analyze", empty.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("series.csv"), "{stderr}");
+    assert!(!empty.join("analysis.json").exists());
+}
