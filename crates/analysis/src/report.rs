@@ -1,15 +1,337 @@
 //! `report.html`: one self-contained page (images inlined) with the run's key numbers, the
 //! verdict and its reasons, the table of statistics and every plot.
 
-use crate::analyze::{write_atomic, Analysis};
+pub(crate) mod html;
+
+use crate::analyze::{write_atomic, Analysis, SignalStats};
 use crate::error::AnalysisError;
 use crate::plots::Figure;
+use crate::verdict::Thresholds;
+use html::{escape, num, opt, pairs, pct, pm, table, NONE};
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// Writes the report of one run to `path`.
-pub fn write_run(path: &Path, a: &Analysis, _figures: &[Figure]) -> Result<(), AnalysisError> {
-    write_atomic(
-        path,
-        format!("<!doctype html><title>{}</title>", a.run).as_bytes(),
+pub fn write_run(path: &Path, a: &Analysis, figures: &[Figure]) -> Result<(), AnalysisError> {
+    let name = a.scenario.as_deref().unwrap_or(&a.run);
+    let mut body = format!(
+        "<h1>Raceway report: {}</h1>\n<p class=\"meta\">Run <code>{}</code> · window {}–{} s · \
+         {} samples every {} s</p>\n",
+        escape(name),
+        escape(&a.run),
+        num(a.window[0]),
+        num(a.window[1]),
+        a.samples,
+        num(a.sample_interval)
+    );
+    body.push_str(&verdict(a));
+    let _ = write!(
+        body,
+        "<h2>Scenario and analysis</h2>\n<div class=\"grid\">\n{}{}</div>\n",
+        tuyere(a),
+        analysis_numbers(a)
+    );
+    let _ = write!(body, "<h2>Pressure and kinetic energy</h2>\n{}", signals(a));
+    let _ = write!(
+        body,
+        "<h2>Raceway, burden and energy</h2>\n<div class=\"grid\">\n{}{}{}</div>\n",
+        raceway(a),
+        burden(a),
+        energy(a)
+    );
+    let _ = write!(
+        body,
+        "<h2>Thresholds of the verdict</h2>\n{}",
+        thresholds(&a.thresholds)
+    );
+    body.push_str("<h2>Figures</h2>\n");
+    if !figures.iter().any(|f| f.name.starts_with("particles")) {
+        body.push_str(
+            "<p class=\"meta\">No particle pictures: the run wrote no particle snapshots \
+             (<code>snapshots/particles.pvd</code>).</p>\n",
+        );
+    }
+    let base = path.parent().unwrap_or(Path::new(""));
+    for f in figures {
+        body.push_str(&html::figure(f, base)?);
+    }
+    let title = format!("Raceway report: {name}");
+    write_atomic(path, html::page(&title, &body).as_bytes())
+}
+
+/// The verdict, big and coloured, and its reasons.
+fn verdict(a: &Analysis) -> String {
+    let mut out = format!(
+        "<section class=\"verdict {}\">\n<div class=\"word\">{}</div>\n<ul>\n",
+        html::verdict_class(a.verdict),
+        escape(&a.verdict.to_string())
+    );
+    for r in &a.reasons {
+        let _ = writeln!(out, "<li>{}</li>", escape(r));
+    }
+    out.push_str("</ul>\n</section>\n");
+    out
+}
+
+/// The tuyere's numbers and Nomura's depths.
+fn tuyere(a: &Analysis) -> String {
+    let Some(t) = &a.tuyere else {
+        return "<div><p>No tuyere in the run's <code>summary.json</code>.</p></div>\n".into();
+    };
+    let nomura = a.raceway.as_ref().and_then(|r| r.nomura.as_ref());
+    let centre = t.center.map(num).join(", ");
+    let rows = [
+        ("Tuyere face", escape(&t.face)),
+        ("Tuyere centre (m)", format!("({centre})")),
+        ("Tuyere diameter D_T (mm)", num(1e3 * t.diameter)),
+        ("Blast volume (m³/s)", num(t.blast_volume)),
+        ("Blast velocity (m/s)", num(t.velocity)),
+        (
+            "Particle diameter, DEM / drag (mm)",
+            format!(
+                "{} / {}",
+                num(1e3 * t.dem_diameter),
+                num(1e3 * t.drag_diameter)
+            ),
+        ),
+        (
+            "Raceway factor RF, DEM diameter",
+            opt(t.raceway_factor, 1.0),
+        ),
+        (
+            "Raceway factor RF, drag diameter",
+            opt(t.raceway_factor_drag, 1.0),
+        ),
+        (
+            "Nomura depth, DEM diameter (mm)",
+            opt(nomura.map(|n| n.depth_dem), 1e3),
+        ),
+        (
+            "Nomura depth, drag diameter (mm)",
+            opt(nomura.map(|n| n.depth_drag), 1e3),
+        ),
+    ];
+    format!("<div>\n{}</div>\n", pairs(&rows))
+}
+
+/// The window, the cutoff and how it was chosen, the probe.
+fn analysis_numbers(a: &Analysis) -> String {
+    let rows = [
+        (
+            "Window (s)",
+            format!("{} – {}", num(a.window[0]), num(a.window[1])),
+        ),
+        (
+            "Samples",
+            format!("{} every {} s", a.samples, num(a.sample_interval)),
+        ),
+        ("Cutoff (Hz)", num(a.cutoff)),
+        ("Cutoff basis", escape(&a.cutoff_basis)),
+        (
+            "Pressure probe",
+            a.probe.as_deref().map_or_else(|| NONE.to_owned(), escape),
+        ),
+    ];
+    format!("<div>\n{}</div>\n", pairs(&rows))
+}
+
+/// The statistics of the pressure and the kinetic energy side by side, and their correlation.
+fn signals(a: &Analysis) -> String {
+    let p = a.pressure.as_ref();
+    let k = Some(&a.kinetic_energy);
+    let both =
+        |f: &dyn Fn(&SignalStats) -> String| [p, k].map(|s| s.map_or_else(|| NONE.to_owned(), f));
+    let row = |name: &str, f: &dyn Fn(&SignalStats) -> String| {
+        let [p, k] = both(f);
+        vec![escape(name), p, k]
+    };
+    let rows = vec![
+        row("Mean", &|s| num(s.mean)),
+        row("Standard deviation", &|s| num(s.std)),
+        row("Long-term share of the variance", &|s| {
+            pct(Some(s.long_term_share))
+        }),
+        row("Long-term std", &|s| num(s.long_term_std)),
+        row("Short-term std", &|s| num(s.short_term_std)),
+        row("Long-term / short-term std", &|s| {
+            if s.short_term_std > 0.0 {
+                num(s.long_term_std / s.short_term_std)
+            } else {
+                NONE.to_owned()
+            }
+        }),
+        row("Dominant periods (s)", &|s| {
+            if s.dominant_periods.is_empty() {
+                NONE.to_owned()
+            } else {
+                s.dominant_periods
+                    .iter()
+                    .map(|&t| num(t))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        }),
+        row("Autocorrelation's first peak: lag (s), value", &|s| {
+            s.autocorrelation_peak.map_or_else(
+                || NONE.to_owned(),
+                |[lag, r]| format!("{}, {}", num(lag), num(r)),
+            )
+        }),
+    ];
+    let probe = a.probe.as_deref().unwrap_or("no probe");
+    let pressure = format!("Pressure at {probe} (Pa)");
+    format!(
+        "{}<p>Correlation of the long-term parts of pressure and kinetic energy: <b>{}</b></p>\n",
+        table("stats", &["", &pressure, "Kinetic energy (J)"], &rows),
+        opt(a.pressure_kinetic_correlation, 1.0)
     )
+}
+
+fn raceway(a: &Analysis) -> String {
+    let Some(r) = &a.raceway else {
+        return "<div><h3>Raceway</h3><p>The series has no raceway columns.</p></div>\n".into();
+    };
+    let rows = [
+        ("Depth (mm)", pm(r.depth_mean, r.depth_std, 1e3)),
+        ("Height (mm)", pm(r.height_mean, r.height_std, 1e3)),
+        ("Volume (cm³)", pm(r.volume_mean, r.volume_std, 1e6)),
+        ("Open in", pct(Some(r.open_fraction))),
+        (
+            "Depth / Nomura, DEM diameter",
+            opt(r.depth_over_nomura, 1.0),
+        ),
+        (
+            "Depth / Nomura, drag diameter",
+            opt(r.depth_over_nomura_drag, 1.0),
+        ),
+    ];
+    format!("<div>\n<h3>Raceway</h3>\n{}</div>\n", pairs(&rows))
+}
+
+fn burden(a: &Analysis) -> String {
+    let Some(b) = &a.burden else {
+        return "<div><h3>Burden</h3><p>The burden does not descend on average (or the series \
+                has no burden descent): no stoppages to count.</p></div>\n"
+            .into();
+    };
+    let episodes = if b.episodes.is_empty() {
+        NONE.to_owned()
+    } else {
+        let t0 = a.window[0];
+        b.episodes
+            .iter()
+            .map(|e| format!("{}–{}", num(t0 + e[0]), num(t0 + e[1])))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rows = [
+        ("Mean descent (mm/s)", num(1e3 * b.mean_descent)),
+        ("Stoppages", b.stoppages.to_string()),
+        ("Stopped", pct(Some(b.stopped_fraction))),
+        ("Stoppages at (s)", episodes),
+        ("Stopped below (mm/s)", num(1e3 * b.threshold)),
+        (
+            "Shortest stoppage, smoothing (s)",
+            format!("{}, {}", num(b.min_duration), num(b.smoothing)),
+        ),
+    ];
+    format!("<div>\n<h3>Burden</h3>\n{}</div>\n", pairs(&rows))
+}
+
+fn energy(a: &Analysis) -> String {
+    let run_window = a.run_efficiency_window.map_or_else(
+        || NONE.to_owned(),
+        |w| format!("{} – {}", num(w[0]), num(w[1])),
+    );
+    let rows = [
+        (
+            "Blast energy E_b over the window (J)",
+            opt(a.energy.as_ref().map(|e| e.blast_energy), 1.0),
+        ),
+        (
+            "Dissipated energy E_loss (J)",
+            opt(a.energy.as_ref().map(|e| e.dissipated_energy), 1.0),
+        ),
+        ("Efficiency η over the window", opt(a.efficiency, 1.0)),
+        ("Run's own η", opt(a.run_efficiency, 1.0)),
+        ("Run's η window (s)", run_window),
+    ];
+    format!("<div>\n<h3>Energy</h3>\n{}</div>\n", pairs(&rows))
+}
+
+/// The thresholds by name, as `--threshold NAME=VALUE` takes them.
+fn thresholds(th: &Thresholds) -> String {
+    let values = serde_json::to_value(th).unwrap_or_default();
+    let rows: Vec<Vec<String>> = Thresholds::NAMES
+        .iter()
+        .map(|&n| {
+            let v = values.get(n).and_then(|v| v.as_f64());
+            vec![format!("<code>{}</code>", escape(n)), opt(v, 1.0)]
+        })
+        .collect();
+    table("stats", &["Threshold", "Value"], &rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analyze::{analyze, Options};
+    use crate::plots::draw_run;
+    use crate::plots::tests::synthetic_run;
+
+    #[test]
+    fn the_report_is_self_contained_and_shows_the_verdict() {
+        let dir = synthetic_run("report");
+        let (a, t) = analyze(&dir, &Options::default()).unwrap();
+        let figures = draw_run(&dir, &a, &t).unwrap();
+        let path = dir.join("report.html");
+        write_run(&path, &a, &figures).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("<!doctype html>"));
+        assert!(text.contains(&format!("<div class=\"word\">{}</div>", a.verdict)));
+        for r in &a.reasons {
+            assert!(text.contains(&escape(r)), "{r}");
+        }
+        // The scenario's name is escaped, never raw markup.
+        assert!(text.contains("synthetic &lt;slot&gt; &amp; co"));
+        assert!(!text.contains("<slot>"));
+        for remote in [
+            "src=\"http",
+            "href=\"http",
+            "src='http",
+            "url(http",
+            "@import",
+        ] {
+            assert!(!text.contains(remote), "{remote}");
+        }
+        assert_eq!(
+            text.matches("src=\"data:image/png;base64,").count(),
+            figures.len()
+        );
+        assert!(text.contains("href=\"pressure-kinetic.svg\""));
+        assert!(text.contains("No particle pictures"));
+        assert!(text.contains("<code>long_term_share</code>"));
+    }
+
+    /// Without a probe, a raceway, a burden or a tuyere every value prints as a dash.
+    #[test]
+    fn missing_values_print_as_dashes() {
+        let dir = synthetic_run("report-missing");
+        let (mut a, _) = analyze(&dir, &Options::default()).unwrap();
+        a.pressure = None;
+        a.probe = None;
+        a.raceway = None;
+        a.burden = None;
+        a.tuyere = None;
+        a.efficiency = None;
+        a.energy = None;
+        a.pressure_kinetic_correlation = None;
+        let path = dir.join("report.html");
+        write_run(&path, &a, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("No tuyere"));
+        assert!(text.contains("no raceway columns"));
+        assert!(text.contains(&format!("<b>{NONE}</b>")));
+        assert!(!text.contains("<img"));
+    }
 }

@@ -1,5 +1,11 @@
-//! A study's collected results: one row per case of a sweep, `sweep.csv`, and what its regime
-//! map and its efficiency plot are drawn from.
+//! A study's collected results: one row per case of a sweep, `sweep.csv`, its regime map and
+//! its efficiency plot ([`draw`]), and `sweep.html` ([`write_html`]).
+
+mod map;
+mod page;
+
+pub use map::draw;
+pub use page::write_html;
 
 use crate::analyze::{write_atomic, Analysis};
 use crate::verdict::Verdict;
@@ -113,6 +119,97 @@ pub fn write_csv(path: &Path, axes: &[Axis], cases: &[Case]) -> Result<(), crate
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plots::tests::{is_png, is_svg, scratch};
+
+    fn result(verdict: Verdict, share: Option<f64>, power: f64, efficiency: f64) -> CaseResult {
+        CaseResult {
+            verdict,
+            long_term_share: share,
+            pressure_kinetic_correlation: Some(-0.3),
+            efficiency: Some(efficiency),
+            blast_energy: Some(2.0 * power),
+            blast_power: Some(power),
+            depth_mean: Some(0.05),
+        }
+    }
+
+    /// A 2 × 3 sweep over a tuyere diameter and a blast velocity: five finished cases of each
+    /// verdict, one failed (with an error to escape).
+    pub(super) fn sample() -> (Vec<Axis>, Vec<Case>) {
+        let axes = vec![
+            Axis {
+                key: "gas.inlet.0.diameter".into(),
+                values: vec!["0.008".into(), "0.012".into()],
+            },
+            Axis {
+                key: "gas.inlet.0.velocity".into(),
+                values: vec!["10".into(), "50".into(), "200".into()],
+            },
+        ];
+        let verdicts = [Verdict::None, Verdict::Stable, Verdict::Unstable];
+        let mut cases = Vec::new();
+        for (i, d) in axes[0].values.iter().enumerate() {
+            for (j, v) in axes[1].values.iter().enumerate() {
+                let failed = i == 1 && j == 2;
+                let power = 0.1 * (1 + i) as f64 * 10f64.powi(j as i32);
+                cases.push(Case {
+                    name: format!("d{d}-v{v}"),
+                    values: vec![d.clone(), v.clone()],
+                    status: if failed { "failed" } else { "completed" }.into(),
+                    result: (!failed).then(|| {
+                        let share = (j > 0).then_some(0.3 * j as f64);
+                        result(verdicts[j], share, power, 0.01 / (1.0 + j as f64))
+                    }),
+                    error: failed.then(|| "no such file & more".to_owned()),
+                });
+            }
+        }
+        (axes, cases)
+    }
+
+    #[test]
+    fn study_figures_are_drawn() {
+        let (axes, cases) = sample();
+        let dir = scratch("study-figures");
+        let figures = draw(&dir, &axes, &cases).unwrap();
+        let names: Vec<&str> = figures.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["regime-map", "efficiency"]);
+        for f in &figures {
+            assert!(is_png(&f.png) && is_svg(&f.svg), "{}", f.name);
+        }
+    }
+
+    /// One axis (a strip), three axes (the first two and a note), words for values, and no
+    /// result at all: drawn without a panic.
+    #[test]
+    fn other_shapes_of_sweeps_are_drawn() {
+        let (mut axes, mut cases) = sample();
+        let dir = scratch("study-shapes");
+        let one = draw(&dir, &axes[..1], &cases).unwrap();
+        assert_eq!(one.len(), 2);
+        axes.push(Axis {
+            key: "particles.kind".into(),
+            values: vec!["coke".into(), "ore & <sinter>".into()],
+        });
+        for (k, c) in cases.iter_mut().enumerate() {
+            c.values.push(axes[2].values[k % 2].clone());
+        }
+        let three = draw(&dir, &axes, &cases).unwrap();
+        assert!(
+            three[0].caption.contains("particles.kind"),
+            "{}",
+            three[0].caption
+        );
+        axes.swap(0, 2);
+        for c in &mut cases {
+            c.values.swap(0, 2);
+            c.result = None;
+            c.status = "pending".into();
+        }
+        let pending = draw(&dir, &axes, &cases).unwrap();
+        assert_eq!(pending.len(), 1, "no efficiency without results");
+        assert!(draw(&dir, &[], &[]).unwrap().is_empty());
+    }
 
     #[test]
     fn csv_has_the_contract_columns() {

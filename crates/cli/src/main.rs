@@ -2,14 +2,15 @@
 //! failures to exit codes: 2 for bad input, 1 for a failure during the run.
 
 mod analyze;
+mod progress;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use gas::{BoxFace, FaceBc};
-use indicatif::{ProgressBar, ProgressStyle};
 use sim::build::{prepare, Derived, Prepared};
-use sim::run::{resume, run, Outcome, Progress, RunError};
+use progress::Reporter;
+use sim::run::{estimate_wall_time, resume, run, Outcome, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -39,9 +40,15 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// No progress bar.
+        /// No progress bar and no log lines.
         #[arg(long)]
         quiet: bool,
+        /// Off a terminal, seconds of wall time between two log lines (0: none).
+        #[arg(long, default_value_t = progress::DEFAULT_LOG_INTERVAL)]
+        log_interval: f64,
+        /// Overwrite a run already in the output directory.
+        #[arg(long)]
+        force: bool,
     },
     /// Continue a run from the checkpoint in its output directory, appending to its outputs.
     Resume {
@@ -52,9 +59,12 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// No progress bar.
+        /// No progress bar and no log lines.
         #[arg(long)]
         quiet: bool,
+        /// Off a terminal, seconds of wall time between two log lines (0: none).
+        #[arg(long, default_value_t = progress::DEFAULT_LOG_INTERVAL)]
+        log_interval: f64,
     },
     /// The stability verdict, statistics, plots and report of a run.
     Analyze {
@@ -84,6 +94,19 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
+    /// A study: every case of a grid of overrides, run side by side and analysed (docs/sweep.md).
+    Sweep {
+        sweep: PathBuf,
+        /// The study's directory (default: runs/NAME, NAME the sweep's `name` or file stem).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Cases at once; each gets cores/jobs threads (default: one case per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Write job scripts for a batch system instead of running.
+        #[arg(long, value_enum)]
+        emit: Option<sweep::Emit>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -94,14 +117,47 @@ fn main() -> ExitCode {
             sets,
             threads,
             quiet,
-        } => run_command(&scenario, out, &sets, threads, quiet),
+            log_interval,
+            force,
+        } => run_command(
+            &scenario,
+            out,
+            &sets,
+            RunOpts {
+                threads,
+                quiet,
+                log_interval,
+                force,
+            },
+        ),
         Command::Resume {
             dir,
             end_time,
             threads,
             quiet,
-        } => resume_command(&dir, end_time, threads, quiet),
+            log_interval,
+        } => resume_command(
+            &dir,
+            end_time,
+            RunOpts {
+                threads,
+                quiet,
+                log_interval,
+                force: false,
+            },
+        ),
         Command::Check { scenario, sets } => check_command(&scenario, &sets),
+        Command::Sweep {
+            sweep,
+            out,
+            jobs,
+            emit,
+        } => sweep::command(&sweep::Args {
+            sweep: &sweep,
+            out: out.as_deref(),
+            jobs,
+            emit,
+        }),
         Command::Analyze {
             dir,
             from,
@@ -120,6 +176,66 @@ fn main() -> ExitCode {
             pictures,
         }),
     }
+}
+
+/// How a run or resume is driven.
+#[derive(Clone, Copy)]
+struct RunOpts {
+    threads: Option<usize>,
+    quiet: bool,
+    log_interval: f64,
+    force: bool,
+}
+
+/// The files and folders a run writes (and `analyze` adds) in its directory.
+const RUN_OUTPUTS: [&str; 9] = [
+    "series.csv",
+    "tracks.csv",
+    "summary.json",
+    "checkpoint.bin",
+    "snapshots",
+    "analysis.json",
+    "plots",
+    "report.html",
+    "run.log",
+];
+
+/// A directory that holds a run is refused (exit 2) unless `force`, which removes that run's
+/// files first, so that no stale snapshot or analysis outlives it.
+fn clear_run_dir(dir: &Path, force: bool) -> Result<(), ExitCode> {
+    let held: Vec<&str> = RUN_OUTPUTS[..4]
+        .iter()
+        .copied()
+        .filter(|f| dir.join(f).exists())
+        .collect();
+    if held.is_empty() {
+        return Ok(());
+    }
+    if !force {
+        eprintln!(
+            "error: {} holds a run ({}); continue it with `raceway resume {}`, or give --force \
+             to overwrite it",
+            dir.display(),
+            held.join(", "),
+            dir.display()
+        );
+        return Err(ExitCode::from(2));
+    }
+    for f in RUN_OUTPUTS {
+        let p = dir.join(f);
+        let removed = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else if p.exists() {
+            std::fs::remove_file(&p)
+        } else {
+            Ok(())
+        };
+        if let Err(e) = removed {
+            eprintln!("error: cannot remove {}: {e}", p.display());
+            return Err(ExitCode::from(1));
+        }
+    }
+    Ok(())
 }
 
 fn bad_input(e: ScenarioError) -> ExitCode {
@@ -176,12 +292,41 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
         };
         println!("{:<16}voidage {v:.6}{when}", format!("fixed bed {i}"));
     }
+    print_wall_estimate(prepared);
     ExitCode::SUCCESS
+}
+
+/// Times the first steps of the model on this machine's threads and prints the whole run's
+/// wall time at that rate.
+fn print_wall_estimate(prepared: Prepared) {
+    let threads = rayon::current_num_threads();
+    match estimate_wall_time(prepared, std::time::Duration::from_secs(10)) {
+        Ok(w) => println!(
+            "wall time       about {} on {threads} threads ({:.3e} s per step over {} \
+             timed steps after a warm-up; a loose fill or a gas before its blast runs faster \
+             than the packed, blown bed, so read it as a lower bound then)",
+            human_duration(w.total_seconds),
+            w.seconds_per_step,
+            w.steps_timed
+        ),
+        Err(e) => println!("wall time       not estimated: the first steps failed: {e}"),
+    }
+}
+
+/// A duration as "3.2 h", "12 min" or "45 s".
+fn human_duration(s: f64) -> String {
+    if s >= 5400.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else if s >= 90.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{s:.0} s")
+    }
 }
 
 /// The gas lines of `raceway check`: the grid, the gas, and what each inlet delivers.
 fn print_gas(g: &GasSetup, d: &Derived) {
-    let line = |label: &str, value: String| println!("{label:<16}{value}");
+    let line = |label: &str, value: String| println!("{label:<15} {value}");
     let [nx, ny, nz] = g.grid.n;
     let [dx, dy, dz] = g.grid.dx;
     line(
@@ -245,11 +390,23 @@ fn print_gas(g: &GasSetup, d: &Derived) {
     }
 }
 
+/// More threads than this per core only cost time (each one a stack and a share of every
+/// parallel pass), so a larger `--threads` is surely a typo.
+const MAX_THREADS_PER_CORE: usize = 4;
+
 /// Sets up the thread pool; 0 threads or a pool that cannot start is an error with its exit code.
 fn threads_setup(threads: Option<usize>) -> Result<(), ExitCode> {
     let Some(n) = threads else { return Ok(()) };
     if n == 0 {
         eprintln!("error: --threads must be at least 1");
+        return Err(ExitCode::from(2));
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    if n > MAX_THREADS_PER_CORE * cores {
+        eprintln!(
+            "error: --threads {n} is more than {MAX_THREADS_PER_CORE} per core on this machine's \
+             {cores} cores"
+        );
         return Err(ExitCode::from(2));
     }
     rayon::ThreadPoolBuilder::new()
@@ -267,30 +424,6 @@ fn stop_flag() -> &'static AtomicBool {
     // Without a handler (e.g. one is already installed) Ctrl-C simply ends the process.
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
     &STOP
-}
-
-/// A progress bar on stderr when it is a terminal, unless `quiet`.
-fn progress_bar(quiet: bool) -> Option<ProgressBar> {
-    (!quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = ProgressBar::new(1000);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {msg} ETA {eta}")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-        bar
-    })
-}
-
-/// Shows simulated time and throughput on the bar, if there is one.
-fn show(bar: &Option<ProgressBar>, p: &Progress) {
-    if let Some(bar) = bar {
-        bar.set_position((1000.0 * p.time / p.end_time) as u64);
-        bar.set_message(format!(
-            "t = {:.4}/{} s, {:.2e} particle-steps/s",
-            p.time, p.end_time, p.particle_steps_per_second
-        ));
-    }
 }
 
 /// Reports the end of a run and maps it to an exit status: 0, 1 for a failure during the run,
@@ -327,13 +460,13 @@ fn finish(result: Result<Outcome, RunError>, out: &Path, quiet: bool) -> ExitCod
     }
 }
 
-fn run_command(
-    path: &Path,
-    out: Option<PathBuf>,
-    sets: &[String],
-    threads: Option<usize>,
-    quiet: bool,
-) -> ExitCode {
+fn run_command(path: &Path, out: Option<PathBuf>, sets: &[String], opts: RunOpts) -> ExitCode {
+    let RunOpts {
+        threads,
+        quiet,
+        log_interval,
+        force,
+    } = opts;
     if let Err(code) = threads_setup(threads) {
         return code;
     }
@@ -342,29 +475,27 @@ fn run_command(
         Err(code) => return code,
     };
     let out = out.unwrap_or_else(|| Path::new("runs").join(&sc.name));
-    let bar = progress_bar(quiet);
-    let mut report = |p: &Progress| show(&bar, p);
-    let result = run(&sc, prepared, &out, &mut report, stop_flag());
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
+    if let Err(code) = clear_run_dir(&out, force) {
+        return code;
     }
+    let mut reporter = Reporter::new(quiet, log_interval);
+    let result = run(&sc, prepared, &out, &mut |p| reporter.show(p), stop_flag());
+    reporter.finish();
     finish(result, &out, quiet)
 }
 
-fn resume_command(
-    dir: &Path,
-    end_time: Option<f64>,
-    threads: Option<usize>,
-    quiet: bool,
-) -> ExitCode {
+fn resume_command(dir: &Path, end_time: Option<f64>, opts: RunOpts) -> ExitCode {
+    let RunOpts {
+        threads,
+        quiet,
+        log_interval,
+        ..
+    } = opts;
     if let Err(code) = threads_setup(threads) {
         return code;
     }
-    let bar = progress_bar(quiet);
-    let mut report = |p: &Progress| show(&bar, p);
-    let result = resume(dir, end_time, &mut report, stop_flag()).map(|(_, o)| o);
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
+    let mut reporter = Reporter::new(quiet, log_interval);
+    let result = resume(dir, end_time, &mut |p| reporter.show(p), stop_flag()).map(|(_, o)| o);
+    reporter.finish();
     finish(result, dir, quiet)
 }

@@ -466,10 +466,14 @@ pub struct WallEstimate {
     pub total_seconds: f64,
 }
 
-/// Steps the prepared model for about `budget` of wall time (at least 20 steps, so that the gas
-/// takes a step or more) and extrapolates to the run's steps. The model's first steps stand
-/// for the whole run: a loose fill is cheaper than the bed it packs into, and a gas before its
-/// blast cheaper than a blown one, so for such a scenario this is a lower bound.
+/// Steps the prepared model and extrapolates its wall time per step to the run's steps. A
+/// warm-up of one gas step and 20 DEM steps is not timed: the first neighbour build, the gas's
+/// first pressure solve from rest and the thread pool's start cost far more than a step of the
+/// run. Then the steps are timed until three more gas steps have been taken (a gas step falls
+/// every few to a hundred DEM steps, and it must be in the mix) or `budget` has passed. The
+/// steps timed stand for the whole run: a loose fill is cheaper than the bed it packs into, and
+/// a gas before its blast takes fewer steps than a blown one, so for such a scenario this is a
+/// lower bound.
 pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEstimate, RunError> {
     let Prepared {
         mut system,
@@ -481,15 +485,28 @@ pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEs
     let dt = derived.dt;
     let remaining = derived.steps.saturating_sub(system.steps());
     let started = Instant::now();
-    let mut n = 0;
-    while n < remaining && (n < 20 || started.elapsed() < budget) {
-        sources.before_dem_step(&mut system, dt);
-        advance(&mut system, coupling.as_mut(), dt)?;
-        n += 1;
-    }
-    let per_step = started.elapsed().as_secs_f64() / n.max(1) as f64;
+    let mut taken = 0;
+    let mut until = |gas_steps: u64, at_least: u64, taken: &mut u64| -> Result<(), RunError> {
+        let gas0 = coupling.as_ref().map_or(0, |c| c.gas_steps().0);
+        let mut n = 0;
+        while *taken < remaining && started.elapsed() < budget {
+            let gas = coupling.as_ref().map_or(gas_steps, |c| c.gas_steps().0 - gas0);
+            if n >= at_least && gas >= gas_steps {
+                break;
+            }
+            sources.before_dem_step(&mut system, dt);
+            advance(&mut system, coupling.as_mut(), dt)?;
+            (*taken, n) = (*taken + 1, n + 1);
+        }
+        Ok(())
+    };
+    until(1, 20, &mut taken)?;
+    let (warm, timing) = (taken, Instant::now());
+    until(3, 20, &mut taken)?;
+    let timed = taken - warm;
+    let per_step = timing.elapsed().as_secs_f64() / timed.max(1) as f64;
     Ok(WallEstimate {
-        steps_timed: n,
+        steps_timed: timed,
         seconds_per_step: per_step,
         total_seconds: per_step * remaining as f64,
     })

@@ -1,6 +1,7 @@
 //! Minimal, dependency-free writers for the VTK XML formats that ParaView opens:
 //! particle clouds as PolyData (`.vtp`), gas fields as RectilinearGrid (`.vtr`)
-//! and time series as PVD collections (`.pvd`).
+//! and time series as PVD collections (`.pvd`); and a reader of the `.vtp` and `.pvd` files
+//! it writes ([`read`]).
 //!
 //! # Format choices
 //!
@@ -42,6 +43,7 @@ mod atomic;
 mod data;
 mod polydata;
 mod pvd;
+pub mod read;
 mod rectilinear;
 #[cfg(test)]
 mod testutil;
@@ -50,4 +52,5 @@ mod xml;
 pub use data::{Array, Data};
 pub use polydata::write_points;
 pub use pvd::PvdSeries;
+pub use read::{read_collection, read_points, PointArray, PointCloud};
 pub use rectilinear::write_rectilinear_grid;

@@ -1,0 +1,294 @@
+//! `raceway sweep` against the contract: bad sweep files, a tiny real study with a shared
+//! preparation and its restart, and the Slurm scripts.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::Instant;
+
+fn raceway(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_raceway"))
+        .args(args)
+        .output()
+        .expect("run raceway")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = fs::remove_dir_all(&d);
+    fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The golden tuyere slot: 900 particles, its blast starting at 0.005 s.
+fn slot() -> String {
+    let p = root().join("tests/scenarios/golden/tuyere-slot.toml");
+    fs::canonicalize(p).unwrap().to_string_lossy().into_owned()
+}
+
+/// A study of the slot at two blast volumes, 25 ms of blast each: the analysis window of
+/// 20 ms at 0.2 ms rows holds 100 samples and three periods of the 200 Hz cutoff.
+fn slot_study() -> String {
+    format!(
+        r#"base = '{}'
+name = "slot-study"
+[set]
+"run.end_time" = 0.03
+"output.series_interval" = 2e-4
+"output.efficiency_window" = [0.01, 0.03]
+[axes]
+"gas.inlet.0.blast_volume" = [3.0e-3, 4.0e-3]
+[analysis]
+cutoff = 200
+from = 0.01
+"#,
+        slot()
+    )
+}
+
+/// Every bad sweep file exits 2 with one line naming the file and the key, and leaves no
+/// output directory.
+#[test]
+fn bad_sweeps_exit_2_naming_the_key() {
+    let dir = scratch("sweep-bad");
+    fs::write(dir.join("broken.toml"), "[run\nend_time = 1\n").unwrap();
+    let slot = slot();
+    let cases = [
+        (
+            "unknown-axis-key",
+            format!("base = '{slot}'\n[axes]\n\"gas.inlet.0.diamter\" = [0.006]\n"),
+            "gas.inlet.0.diamter",
+        ),
+        (
+            "empty-axis",
+            format!("base = '{slot}'\n[axes]\n\"gas.inlet.0.blast_volume\" = []\n"),
+            "gas.inlet.0.blast_volume",
+        ),
+        (
+            "base-does-not-parse",
+            "base = 'broken.toml'\n[axes]\n\"gas.inlet.0.blast_volume\" = [1.0]\n".to_owned(),
+            "base",
+        ),
+        (
+            "unknown-top-level-key",
+            format!("base = '{slot}'\naxis = 1\n[axes]\n\"gas.inlet.0.blast_volume\" = [1.0]\n"),
+            "axis",
+        ),
+    ];
+    for (name, text, key) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        fs::write(&path, text).unwrap();
+        let out_dir = dir.join(format!("out-{name}"));
+        let out = raceway(&[
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert_eq!(
+            stderr.trim().lines().count(),
+            1,
+            "{name}: one line: {stderr}"
+        );
+        assert!(stderr.contains(path.to_str().unwrap()), "{name}: {stderr}");
+        assert!(stderr.contains(&format!(" {key}: ")), "{name}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(!out_dir.exists(), "{name} left {}", out_dir.display());
+    }
+}
+
+/// Two cases side by side from one shared preparation: the contract's table with two
+/// completed rows, the page, each case's analysis; run again, both are skipped untouched.
+#[test]
+fn tiny_study_runs_shares_its_preparation_and_restarts() {
+    let dir = scratch("sweep-slot");
+    let sweep = dir.join("slot-study.toml");
+    fs::write(&sweep, slot_study()).unwrap();
+    let out_dir = dir.join("out");
+    let args = [
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ];
+    let first = Instant::now();
+    let out = raceway(&args);
+    let first = first.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("preparation shared"), "{stderr}");
+    assert!(out_dir.join("prep/checkpoint.bin").is_file());
+
+    let csv = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "case",
+        "gas.inlet.0.blast_volume",
+        "status",
+        "verdict",
+        "long_term_share",
+        "pressure_kinetic_correlation",
+        "efficiency",
+        "blast_energy",
+        "depth_mean",
+    ] {
+        assert!(header.contains(&col), "no column {col}: {}", lines[0]);
+    }
+    assert_eq!(lines.len(), 3, "{csv}");
+    let status = header.iter().position(|c| *c == "status").unwrap();
+    for (row, volume) in lines[1..].iter().zip(["0.003", "0.004"]) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[1], volume, "{row}");
+        assert_eq!(cells[status], "completed", "{row}");
+    }
+    assert!(out_dir.join("sweep.html").is_file());
+
+    let cases: Vec<PathBuf> = ["blast_volume-0.003", "blast_volume-0.004"]
+        .iter()
+        .map(|c| out_dir.join("cases").join(c))
+        .collect();
+    let mut before = Vec::new();
+    for c in &cases {
+        assert!(c.join("analysis.json").is_file(), "{}", c.display());
+        // From the prepared bed: the series begins at the blast start, not at 0.
+        let series = fs::read_to_string(c.join("series.csv")).unwrap();
+        let t0: f64 = series
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(t0 >= 0.005 - 1e-6, "{}: starts at {t0}", c.display());
+        before.push((
+            fs::read(c.join("summary.json")).unwrap(),
+            fs::metadata(c.join("summary.json"))
+                .unwrap()
+                .modified()
+                .unwrap(),
+            fs::read(c.join("run.log")).unwrap(),
+        ));
+    }
+
+    let again = Instant::now();
+    let out = raceway(&args);
+    let again = again.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    for (c, (summary, modified, log)) in cases.iter().zip(before) {
+        assert_eq!(fs::read(c.join("summary.json")).unwrap(), summary);
+        let now = fs::metadata(c.join("summary.json"))
+            .unwrap()
+            .modified()
+            .unwrap();
+        assert_eq!(now, modified, "{}", c.display());
+        assert_eq!(fs::read(c.join("run.log")).unwrap(), log, "{}", c.display());
+    }
+    assert!(
+        again < first,
+        "the second pass took {again:?}, the first {first:?}"
+    );
+    let csv_again = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv_again, csv);
+}
+
+/// `--emit slurm` writes the job array (one task per case) and the preparation's job, and runs
+/// nothing.
+#[test]
+fn emit_slurm_writes_scripts_only() {
+    let dir = scratch("sweep-slurm");
+    let sweep = dir.join("slot-study.toml");
+    fs::write(&sweep, slot_study()).unwrap();
+    let out_dir = dir.join("out dir");
+    let out = raceway(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--emit",
+        "slurm",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("sbatch --dependency=afterok:$jid"),
+        "{stdout}"
+    );
+    let script = fs::read_to_string(out_dir.join("sweep.slurm")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
+    assert!(script.contains("#SBATCH --cpus-per-task="), "{script}");
+    assert!(script.contains("--cutoff 200"), "{script}");
+    assert!(out_dir.join("prep.slurm").is_file());
+    assert!(!out_dir.join("cases").exists());
+    assert!(!out_dir.join("prep").exists());
+    // Both scripts are valid bash, quoting included (the directory has a space).
+    for s in ["sweep.slurm", "prep.slurm"] {
+        if let Ok(check) = Command::new("bash").arg("-n").arg(out_dir.join(s)).output() {
+            assert!(
+                check.status.success(),
+                "{s}: {}",
+                String::from_utf8_lossy(&check.stderr)
+            );
+        }
+    }
+}
+
+/// True for a sweep file: a `base` key before any table.
+fn is_sweep(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .take_while(|l| !l.starts_with('['))
+        .any(|l| {
+            l.strip_prefix("base")
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        })
+}
+
+/// Every shipped sweep file validates (its cases against their base).
+#[test]
+fn shipped_sweeps_validate() {
+    let dir = scratch("sweep-shipped");
+    let mut n = 0;
+    for entry in fs::read_dir(root().join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = fs::read_to_string(&path).unwrap_or_default();
+        if path.extension().is_some_and(|e| e == "toml") && is_sweep(&text) {
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            let out_dir = dir.join(stem);
+            let out = raceway(&[
+                "sweep",
+                path.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+                "--emit",
+                "slurm",
+            ]);
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(out_dir.join("sweep.slurm").is_file());
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "the lab and furnace studies");
+}
