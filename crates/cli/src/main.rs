@@ -187,8 +187,10 @@ struct RunOpts {
     force: bool,
 }
 
-/// The files and folders a run writes (and `analyze` adds) in its directory.
-const RUN_OUTPUTS: [&str; 9] = [
+/// The files and folders a run writes (and `analyze` adds) in its directory. A log the caller
+/// redirects into the directory (`run.log`, as `raceway sweep` keeps one) is theirs, not the
+/// run's, and stays.
+const RUN_OUTPUTS: [&str; 8] = [
     "series.csv",
     "tracks.csv",
     "summary.json",
@@ -197,7 +199,6 @@ const RUN_OUTPUTS: [&str; 9] = [
     "analysis.json",
     "plots",
     "report.html",
-    "run.log",
 ];
 
 /// A directory that holds a run is refused (exit 2) unless `force`, which removes that run's
