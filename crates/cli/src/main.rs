@@ -7,8 +7,8 @@ mod sweep;
 
 use clap::{Parser, Subcommand};
 use gas::{BoxFace, FaceBc};
-use sim::build::{prepare, Derived, Prepared};
 use progress::Reporter;
+use sim::build::{prepare, Derived, Prepared};
 use sim::run::{estimate_wall_time, resume, run, Outcome, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
 use std::path::{Path, PathBuf};
@@ -93,6 +93,9 @@ enum Command {
         scenario: PathBuf,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Do not time the first steps for the wall-time estimate.
+        #[arg(long)]
+        no_estimate: bool,
     },
     /// A study: every case of a grid of overrides, run side by side and analysed (docs/sweep.md).
     Sweep {
@@ -146,7 +149,11 @@ fn main() -> ExitCode {
                 force: false,
             },
         ),
-        Command::Check { scenario, sets } => check_command(&scenario, &sets),
+        Command::Check {
+            scenario,
+            sets,
+            no_estimate,
+        } => check_command(&scenario, &sets, !no_estimate),
         Command::Sweep {
             sweep,
             out,
@@ -255,7 +262,7 @@ fn load_and_prepare(path: &Path, sets: &[String]) -> Result<(Scenario, Prepared)
     Ok((sc, prepared))
 }
 
-fn check_command(path: &Path, sets: &[String]) -> ExitCode {
+fn check_command(path: &Path, sets: &[String], estimate: bool) -> ExitCode {
     let (sc, prepared) = match load_and_prepare(path, sets) {
         Ok(v) => v,
         Err(code) => return code,
@@ -293,15 +300,18 @@ fn check_command(path: &Path, sets: &[String]) -> ExitCode {
         };
         println!("{:<16}voidage {v:.6}{when}", format!("fixed bed {i}"));
     }
-    print_wall_estimate(prepared);
+    if estimate {
+        print_wall_estimate(prepared);
+    }
     ExitCode::SUCCESS
 }
 
-/// Times the first steps of the model on this machine's threads and prints the whole run's
-/// wall time at that rate.
+/// Times the first steps of the model on this machine's threads (for at most a few seconds, but
+/// a first step that feeds many particles takes what it takes) and prints the whole run's wall
+/// time at that rate.
 fn print_wall_estimate(prepared: Prepared) {
     let threads = rayon::current_num_threads();
-    match estimate_wall_time(prepared, std::time::Duration::from_secs(10)) {
+    match estimate_wall_time(prepared, std::time::Duration::from_secs(3)) {
         Ok(w) => println!(
             "wall time       about {} on {threads} threads ({:.3e} s per step over {} \
              timed steps after a warm-up; a loose fill or a gas before its blast runs faster \

@@ -119,7 +119,13 @@ mod tests {
             probe: Some("tap"),
         };
         let line = log_line(&p);
-        for part in ["t 1.0000/3 s", "60000", "8.0000e-2 J", "p_tap 1811.0 Pa", "raceway 79.0 mm"] {
+        for part in [
+            "t 1.0000/3 s",
+            "60000",
+            "8.0000e-2 J",
+            "p_tap 1811.0 Pa",
+            "raceway 79.0 mm",
+        ] {
             assert!(line.contains(part), "{line}");
         }
         // 2 simulated seconds at 1e-3 per wall second: 2000 s.

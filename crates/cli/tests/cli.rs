@@ -818,3 +818,31 @@ fn prepared_bed_is_reused() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(err.contains("particles.from_checkpoint"), "{err}");
 }
+
+/// The time step resolves the contacts of the smallest particle a feed can add, not only of the
+/// particles present at the start. Fed spheres of 1 mm, 1000 kg/m³: m = π/6·1e-9·1000 =
+/// 5.236e-7 kg, a pair's reduced mass 2.618e-7 kg; with k = 1.6e4 N/m and e = 0.9 (γ = 0.0335)
+/// t_c = π/(√(k/m*)·√(1−γ²)) = 1.2716e-5 s, the default step t_c/50 = 2.543e-7 s.
+#[test]
+fn feeds_smaller_particles_set_the_time_step() {
+    let path = root().join("tests/scenarios/good/sources.toml");
+    // The feed's first step would place hundreds of thousands of small spheres: no estimate.
+    let set = "feed.0.diameter=0.001";
+    let out = raceway(&[
+        "check",
+        path.to_str().unwrap(),
+        "--set",
+        set,
+        "--no-estimate",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tc = check_value(&stdout, "contact time");
+    assert!((tc - 1.2716e-5).abs() < 1e-3 * 1.2716e-5, "{tc}");
+    let dt = check_value(&stdout, "time step");
+    assert!((dt - 2.543e-7).abs() < 1e-3 * 2.543e-7, "{dt}");
+}

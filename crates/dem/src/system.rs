@@ -316,12 +316,13 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
 
     /// Smallest contact duration over particle–particle and particle–wall contacts.
     pub fn min_contact_time(&self) -> f64 {
-        let m = self
-            .particles
-            .mass
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        self.contact_time_with(f64::INFINITY)
+    }
+
+    /// The shortest contact duration with a particle of mass `lightest` among those present (a
+    /// particle yet to be added, say); `f64::INFINITY` when there is none.
+    pub fn contact_time_with(&self, lightest: f64) -> f64 {
+        let m = self.particles.mass.iter().copied().fold(lightest, f64::min);
         if !m.is_finite() {
             return f64::INFINITY;
         }

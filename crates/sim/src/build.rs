@@ -226,7 +226,16 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
         let v: f64 = p.radius.iter().map(|&r| 4.0 / 3.0 * PI * r * r * r).sum();
         (v, p.mass.iter().sum::<f64>())
     };
-    let tc = system.min_contact_time();
+    // The feeds' particles are not there yet, but the step must resolve their contacts too.
+    let lightest_fed = sc
+        .feeds
+        .iter()
+        .map(|f| {
+            let d = f.diameter.unwrap_or(sc.particles.diameter);
+            sc.particles.density * PI / 6.0 * d * d * d
+        })
+        .fold(f64::INFINITY, f64::min);
+    let tc = system.contact_time_with(lightest_fed);
     let dt = match sc.run.dt {
         None => tc / STEPS_PER_CONTACT,
         Some(dt) if dt > MAX_DT_OF_CONTACT * tc => {

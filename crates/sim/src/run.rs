@@ -351,18 +351,7 @@ impl Simulation {
             }
             if last_report.elapsed() > Duration::from_millis(200) {
                 last_report = Instant::now();
-                let time = self.system.time();
-                progress(&Progress {
-                    time,
-                    end_time: self.sc.run.end_time,
-                    particle_steps_per_second: self.particle_steps
-                        / self.stepping.as_secs_f64().max(1e-12),
-                    simulated_per_wall_second: (time - t_started)
-                        / started.elapsed().as_secs_f64().max(1e-12),
-                    particles: self.system.particles.len(),
-                    latest,
-                    probe: probe.as_deref(),
-                });
+                progress(&self.progress((t_started, started), latest, probe.as_deref()));
             }
         }
         // A finished or interrupted run can be continued: checkpoint before the end row, which
@@ -402,6 +391,27 @@ impl Simulation {
         match failure {
             Some(e) => Err(e),
             None => Ok(outcome),
+        }
+    }
+
+    /// Where the run stands, for its progress bar or log line: `since` is the simulated time and
+    /// the wall clock at which this process took it up.
+    fn progress<'a>(
+        &self,
+        since: (f64, Instant),
+        latest: RowSummary,
+        probe: Option<&'a str>,
+    ) -> Progress<'a> {
+        let time = self.system.time();
+        Progress {
+            time,
+            end_time: self.sc.run.end_time,
+            particle_steps_per_second: self.particle_steps / self.stepping.as_secs_f64().max(1e-12),
+            simulated_per_wall_second: (time - since.0)
+                / since.1.elapsed().as_secs_f64().max(1e-12),
+            particles: self.system.particles.len(),
+            latest,
+            probe,
         }
     }
 
@@ -490,7 +500,9 @@ pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEs
         let gas0 = coupling.as_ref().map_or(0, |c| c.gas_steps().0);
         let mut n = 0;
         while *taken < remaining && started.elapsed() < budget {
-            let gas = coupling.as_ref().map_or(gas_steps, |c| c.gas_steps().0 - gas0);
+            let gas = coupling
+                .as_ref()
+                .map_or(gas_steps, |c| c.gas_steps().0 - gas0);
             if n >= at_least && gas >= gas_steps {
                 break;
             }

@@ -94,8 +94,9 @@ pub(crate) fn badge(v: Verdict) -> String {
 }
 
 /// A table; `head` is text (no header row when empty), `rows` are HTML (escape text before).
+/// It scrolls sideways rather than overflow the page when it is wider.
 pub(crate) fn table(class: &str, head: &[&str], rows: &[Vec<String>]) -> String {
-    let mut out = format!("<table class=\"{class}\">\n");
+    let mut out = format!("<div class=\"scroll\"><table class=\"{class}\">\n");
     if !head.is_empty() {
         out.push_str("<thead><tr>");
         for h in head {
@@ -111,7 +112,7 @@ pub(crate) fn table(class: &str, head: &[&str], rows: &[Vec<String>]) -> String 
         }
         out.push_str("</tr>\n");
     }
-    out.push_str("</tbody></table>\n");
+    out.push_str("</tbody></table></div>\n");
     out
 }
 
@@ -184,13 +185,16 @@ code { font-family: "DejaVu Sans Mono", ui-monospace, monospace; font-size: 0.92
 .badge.unstable { background: var(--unstable); }
 .grid { display: grid; grid-template-columns: repeat(auto-fit, minmax(360px, 1fr));
         gap: 8px 32px; align-items: start; }
+.scroll { overflow-x: auto; max-width: 100%; }
 table { border-collapse: collapse; margin: 8px 0 16px; font-variant-numeric: tabular-nums; }
 th, td { padding: 5px 12px; border-bottom: 1px solid var(--rule); text-align: left;
          vertical-align: top; }
 th { background: var(--panel); font-weight: 600; }
 table.pairs td:first-child { color: var(--muted); }
+table.pairs td:last-child { white-space: nowrap; }
 table.cases td, table.stats td { white-space: nowrap; }
-td.note { white-space: normal; color: var(--muted); max-width: 420px; }
+span.note { display: inline-block; white-space: normal; min-width: 240px; max-width: 420px;
+            color: var(--muted); }
 figure { margin: 24px 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid var(--rule); }
 figcaption { color: var(--muted); margin-top: 6px; max-width: 80ch; }

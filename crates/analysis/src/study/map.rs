@@ -32,6 +32,11 @@ pub fn draw(plots_dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Vec<Figur
     Ok(figures)
 }
 
+/// `range` extended upwards by 30%: room above the cases for the legend, which would hide them.
+fn legend_room(range: Range<f64>) -> Range<f64> {
+    range.start..(range.end + 0.3 * (range.end - range.start))
+}
+
 /// How values are placed along a chart axis.
 #[derive(Debug, Clone, PartialEq)]
 enum Scale {
@@ -344,8 +349,7 @@ impl Picture for RegimeMap {
             Some(s) => s.range(self.points.iter().map(|p| p.0 .1)),
             None => -1.0..1.0,
         };
-        // Room above the cases for the legend.
-        let yr = yr.start..(yr.end + 0.3 * (yr.end - yr.start));
+        let yr = legend_room(yr);
         let mut chart = ChartBuilder::on(&left)
             .margin(20)
             .caption(title, title_font())
@@ -458,7 +462,7 @@ impl Picture for EfficiencyPlot {
                 .flat_map(|l| l.points.iter().filter_map(place))
         };
         let xr = self.x.range(placed().map(|p| p.0));
-        let yr = self.y.range(placed().map(|p| p.1));
+        let yr = legend_room(self.y.range(placed().map(|p| p.1)));
         let mut chart = ChartBuilder::on(root)
             .margin(20)
             .caption("Efficiency against blast power", title_font())

@@ -107,7 +107,9 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
         opt(r.and_then(|r| r.blast_power), 1.0),
         opt(r.and_then(|r| r.depth_mean), 1e3),
     ]);
-    let note = c.error.as_deref().map_or_else(String::new, escape);
+    let note = c.error.as_deref().map_or_else(String::new, |e| {
+        format!("<span class=\"note\">{}</span>", escape(e))
+    });
     cells.push(note);
     cells
 }
