@@ -1,8 +1,8 @@
 //! The run's plots, PNG and SVG (plotters; text in DejaVu Sans, embedded, so no system font is
 //! needed).
 //!
-//! Every figure is one [`Picture`]: a drawing over any plotters backend, rendered once onto a
-//! bitmap and once onto an SVG document by [`render`], so that both files show the same thing.
+//! Every figure is one `Picture`: a drawing over any plotters backend, rendered once onto a
+//! bitmap and once onto an SVG document by `render`, so that both files show the same thing.
 
 pub(crate) mod colour;
 mod spectra;
