@@ -74,7 +74,8 @@ pub fn stoppages(
     if let Some(s) = start {
         close(s, smooth.len(), &mut episodes);
     }
-    let stopped: f64 = episodes.iter().map(|e| e[1] - e[0]).sum();
+    // `+ 0.0`: the empty sum is −0.0, which would print as "-0%".
+    let stopped: f64 = episodes.iter().map(|e| e[1] - e[0]).sum::<f64>() + 0.0;
     Stoppages {
         count: episodes.len(),
         stopped_fraction: stopped / (smooth.len() as f64 * dt),
@@ -122,6 +123,6 @@ mod tests {
         x[400..420].iter_mut().for_each(|v| *v = f64::NAN);
         let s = stoppages(&x, 1e-3, 1e-3, 0.2, 0.02, 0.005);
         assert_eq!(s.count, 0);
-        assert_eq!(s.stopped_fraction, 0.0);
+        assert!(s.stopped_fraction == 0.0 && s.stopped_fraction.is_sign_positive());
     }
 }
