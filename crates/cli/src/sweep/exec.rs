@@ -68,8 +68,10 @@ struct Running {
     task: Task,
     child: Child,
     started: Instant,
-    /// The first (its start) and the latest simulated time read from its series, with when.
-    first: (Instant, f64),
+    /// The first and the latest simulated time read from its series, with when. The rate is
+    /// taken between the two readings, not from the assumed start: a case from a prepared bed
+    /// starts at the bed's time, not at its task's start time.
+    first: Option<(Instant, f64)>,
     latest: (Instant, f64),
 }
 
@@ -95,7 +97,7 @@ impl Pool<'_> {
                 let Some(task) = queue.pop_front() else { break };
                 match self.start(&task, threads) {
                     Ok((child, started)) => running.push(Running {
-                        first: (started, task.start_time),
+                        first: None,
                         latest: (started, task.start_time),
                         task,
                         child,
@@ -129,9 +131,7 @@ impl Pool<'_> {
         }
     }
 
-    /// Spawns one task with its output appended to `run.log`; the start counts as its first
-    /// reading, so that the first progress line already has a rate (a little low: it includes
-    /// building the model).
+    /// Spawns one task with its output appended to `run.log`.
     fn start(&self, task: &Task, threads: usize) -> Result<(Child, Instant), String> {
         let mut args = task.args.clone();
         args.extend([
@@ -258,13 +258,16 @@ fn report(running: &mut [Running], queue: &VecDeque<Task>, done: usize, total: u
         let t = series_time(&r.task.dir);
         if let Some(t) = t {
             r.latest = (now, t);
+            r.first.get_or_insert((now, t));
         }
         let at = t.unwrap_or(r.task.start_time);
         left += (r.task.end_time - at).max(0.0);
-        let ((w0, t0), (w1, t1)) = (r.first, r.latest);
-        let wall = (w1 - w0).as_secs_f64();
-        if wall > 0.0 && t1 > t0 {
-            rate += (t1 - t0) / wall;
+        if let Some((w0, t0)) = r.first {
+            let (w1, t1) = r.latest;
+            let wall = (w1 - w0).as_secs_f64();
+            if wall > 0.0 && t1 > t0 {
+                rate += (t1 - t0) / wall;
+            }
         }
         let shown = t.map_or("starting".to_owned(), |t| format!("t = {t:.4} s"));
         parts.push(format!("{} {shown} of {}", r.task.label, r.task.end_time));
