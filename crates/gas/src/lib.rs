@@ -138,6 +138,15 @@
 //!   explicit source ρ_g(s²u_g²A_ty a_f − F_grid A_f) on that face, F_grid being the donor-cell
 //!   flux it replaces. The momentum put into the grid is ρ_g s² u_g² A_ty exactly (tested for a
 //!   tuyere smaller than a cell, one spanning several, on x+ and z-, and in a bed).
+//! - **Along the jet**: a free jet keeps its momentum flux and shares it with the gas it
+//!   entrains, ṁ(x) = max(1, 0.32x/D_ty)·ṁ₀ (Ricou & Spalding 1961), so its own gas still carries
+//!   φ(x) = ṁ₀/ṁ(x) of it. Through the centre of the k-th cell along the axis (k ≥ 1, at distance
+//!   x) the advective flux is the blend φ(x)·J + (1 − φ(x))·F_grid, J being the jet's flux above.
+//!   The jet ends, φ = 0, at the first face in the packed bed (ε_f < 0.6): the rest of its
+//!   momentum is given to the gas there, and through the drag to the bed. The blend moves
+//!   momentum between interior faces and leaves the total unchanged. Without it the whole
+//!   difference J − F_grid lands on the first face, and continuity turns the inlet cell into a
+//!   pressure sink that draws gas and particles in from beside the jet.
 //! - The tuyere axis needs at least two cells. The pressure "in front of the inlet" of the energy
 //!   ledger (paper eq. 18) is that of the cell adjacent to the opening's centre
 //!   ([`GasSolver::tuyere_inlet_pressure`]); the ledger uses the true u_g.

@@ -1037,7 +1037,7 @@ impl GasSolver {
         }
 
         self.predict(dt, drag_k, solid_vel, parallel);
-        self.inject_tuyere_momentum(dt, t_new, drag_k, solid_vel);
+        self.inject_tuyere_momentum(dt, t_new, eps_new, drag_k, solid_vel);
     }
 
     fn outlet(&self, face: usize) -> bool {
@@ -1091,73 +1091,6 @@ impl GasSolver {
                 });
             }
             self.vel.raw_mut(a).data = out;
-        }
-    }
-
-    /// Tuyere momentum: on the first interior face in front of every open face cell, the
-    /// advective flux through the centre of the inlet cell is replaced by the jet's
-    /// u_g²·A_ty·share·s²/A_f (crate docs, "tuyere").
-    fn inject_tuyere_momentum(
-        &mut self,
-        dt: f64,
-        t_new: f64,
-        drag_k: &FaceFields,
-        solid_vel: &FaceFields,
-    ) {
-        let n = self.grid.n;
-        for face in BoxFace::ALL {
-            let a = face.axis();
-            let (b, c) = other_axes(a);
-            let mut jet = std::mem::take(&mut self.w.face_values);
-            jet.clear();
-            jet.resize(n[b] * n[c], 0.0);
-            let mut any = false;
-            for ty in self.tuyeres.iter().filter(|t| t.face == face) {
-                let s = ty.ramp.factor(t_new);
-                let m = ty.flow.velocity * ty.flow.velocity * ty.flow.area * s * s
-                    / self.grid.face_area(a);
-                for &(jb, jc, share) in &ty.open {
-                    jet[jb + n[b] * jc] += m * share;
-                    any = true;
-                }
-            }
-            if !any {
-                self.w.face_values = jet;
-                continue;
-            }
-            let mut corr = std::mem::take(&mut self.w.corrections);
-            corr.clear();
-            {
-                let pred = self.predictor(a, dt, drag_k, solid_vel);
-                for jc in 0..n[c] {
-                    for jb in 0..n[b] {
-                        let m = jet[jb + n[b] * jc];
-                        if m == 0.0 {
-                            continue;
-                        }
-                        let mut cell = [0; 3];
-                        cell[b] = jb + 1;
-                        cell[c] = jc + 1;
-                        cell[a] = if face.is_max() { n[a] } else { 1 };
-                        let grid_flux = pred.axial(cell);
-                        // The first interior face and the change of its advection term.
-                        let (fpos, dadv) = if face.is_max() {
-                            (cell, (m - grid_flux) * pred.inv_dx[a])
-                        } else {
-                            (plus(cell, a), (grid_flux - m) * pred.inv_dx[a])
-                        };
-                        let i = pred.old[a].idx(fpos);
-                        let du = -dt * dadv / (pred.efn.data[i] * (1.0 + dt * pred.k.data[i]));
-                        corr.push((i, du));
-                    }
-                }
-            }
-            let u = self.vel.raw_mut(a);
-            for &(i, du) in &corr {
-                u.data[i] += du;
-            }
-            self.w.face_values = jet;
-            self.w.corrections = corr;
         }
     }
 
@@ -1384,6 +1317,7 @@ impl GasSolver {
     }
 }
 
+mod jet;
 mod probe;
 
 #[cfg(test)]

@@ -591,8 +591,10 @@ fn cavity_jet(courant: f64, overshoot: f64) -> (f64, f64, f64) {
 }
 
 /// The default Courant number of the summed bound gives the laboratory jet the same flow as a
-/// third of it, and no more pressure sweeps per step; 1.5 times the bound makes it oscillate.
-/// So the limit is where the scheme's stability ends, and the default keeps a margin below it.
+/// third of it, and no more pressure sweeps per step; three times the bound makes it oscillate.
+/// The bound is a sufficient condition: this flow still stands at twice it (it oscillated at 1.5
+/// times while the jet's whole momentum went onto the first face), so the default keeps a wide
+/// margin below where the scheme's stability ends.
 #[test]
 fn cavity_jet_is_the_same_at_the_default_courant_number() {
     let (p_ref, sd_ref, sweeps_ref) = cavity_jet(0.3, 1.0);
@@ -607,7 +609,7 @@ fn cavity_jet_is_the_same_at_the_default_courant_number() {
         sweeps <= 1.1 * sweeps_ref,
         "{sweeps} sweeps against {sweeps_ref}"
     );
-    let (p_over, sd_over, _) = cavity_jet(1.0, 1.5);
+    let (p_over, sd_over, _) = cavity_jet(1.0, 3.0);
     assert!(
         sd_over > 5.0 * sd_ref.max(0.005 * p_ref),
         "beyond the bound: tap {p_over} ± {sd_over} Pa against {p_ref} ± {sd_ref} Pa"
