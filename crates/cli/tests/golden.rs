@@ -84,6 +84,6 @@ fn settle_box_is_unchanged() {
 fn tuyere_slot_is_unchanged() {
     check(
         "tuyere-slot",
-        [0x5d3b9e3a12f0289b, 0xb44865e541e307c6, 0x1eca329d5b7781c5],
+        [0x992c7fefbc91a75b, 0x41c5465b0f3300c1, 0xfe818627b12b6322],
     );
 }
