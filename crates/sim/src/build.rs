@@ -402,9 +402,7 @@ fn fixed_beds(
         .map(|(i, _)| i)
         .collect();
     // The earliest inlet start; with no inlet the bed as placed is the one the gas sees.
-    let blast = (sc.gas.iter().flat_map(|g| g.inlet.iter()))
-        .map(|i| i.start)
-        .reduce(f64::min);
+    let blast = sc.blast_start();
     let pending = (!initial.is_empty()).then(|| InitialVoidage {
         at: blast.map_or(system.time(), |s| s.max(system.time())),
         beds: initial,

@@ -150,6 +150,39 @@ pub fn cavity_cells(
     members
 }
 
+/// Marks in `zone` (one flag per cell, x fastest) where a raceway consume burns: for each opening,
+/// the cells of its cavity at `threshold` ([`cavity_cells`]) and their face neighbours, the
+/// cavity's wall, where the blast's oxygen meets the bed; while an opening has no cavity yet, the
+/// cells of the layer against its wall in front of it.
+pub fn burn_zone(
+    eps: &CellField,
+    grid: &Grid,
+    openings: &[Opening],
+    threshold: f64,
+    zone: &mut Vec<bool>,
+) {
+    let n = grid.n;
+    let index = |c: [usize; 3]| c[0] + n[0] * (c[1] + n[1] * c[2]);
+    zone.clear();
+    zone.resize(grid.num_cells(), false);
+    for o in openings {
+        let cells = cavity_cells(eps, grid, o, threshold);
+        if cells.is_empty() {
+            for c in seeds(grid, o) {
+                zone[index(c)] = true;
+            }
+        }
+        for c in cells {
+            zone[index(c)] = true;
+            for (a, s) in DIRECTIONS {
+                if let Some(nb) = neighbour(c, a, s, n) {
+                    zone[index(nb)] = true;
+                }
+            }
+        }
+    }
+}
+
 /// The cells of the bed: all but the layers of the freeboard.
 fn bed_extent(eps: &CellField, n: [usize; 3], threshold: f64) -> [usize; 3] {
     let open_layer = |k: usize| (0..n[1]).all(|j| (0..n[0]).all(|i| eps.get(i, j, k) > threshold));

@@ -341,7 +341,8 @@ impl Simulation {
             }
             let n = self.system.particles.len() as f64;
             let t0 = Instant::now();
-            self.sources.before_dem_step(&mut self.system, dt);
+            self.sources
+                .before_dem_step(&mut self.system, dt, self.coupling.as_ref());
             let result = advance(&mut self.system, self.coupling.as_mut(), dt);
             self.stepping += t0.elapsed();
             self.particle_steps += n;
@@ -506,7 +507,7 @@ pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEs
             if n >= at_least && gas >= gas_steps {
                 break;
             }
-            sources.before_dem_step(&mut system, dt);
+            sources.before_dem_step(&mut system, dt, coupling.as_ref());
             advance(&mut system, coupling.as_mut(), dt)?;
             (*taken, n) = (*taken + 1, n + 1);
         }

@@ -11,8 +11,9 @@
 //! the particles whose centres lie in its box (inclusive) and removes them in order while the
 //! budget covers the next one, paying for each with its mass. A discharge takes the lowest
 //! centre first (ties by id): the outlet is at the bottom of its box. A consume takes them in a
-//! seeded random order (from `run.seed`, the sink and the action), uniformly over its box, as
-//! combustion eats coke wherever the blast reaches. Sinks act in file order, discharges before
+//! seeded random order (from `run.seed`, the sink and the action) from its zone: the raceway and
+//! the cells around it ([`crate::raceway::burn_zone`]), where combustion burns coke, or the whole
+//! box. Sinks act in file order, discharges before
 //! consumes; a particle in two boxes goes to the first. If the box holds too little, the budget
 //! carries over, so the mean rate is kept as soon as particles arrive.
 //!
@@ -30,8 +31,10 @@
 //! above the bed top, low down in it (a layer about twice as loose as packed): enough to restore
 //! the level, no more. With no room for all of them it adds those that fit.
 
+use crate::coupling::Coupling;
 use crate::fill::fill_region;
-use crate::scenario::Scenario;
+use crate::raceway::{self, Opening};
+use crate::scenario::{Scenario, Zone};
 use dem::{NewParticle, Particles, System};
 use glam::DVec3;
 use rand::seq::SliceRandom;
@@ -58,12 +61,15 @@ const TOP_LAYER_FRACTION: f64 = 0.5;
 /// Smallest side of a bin of a feed's column, in fed diameters.
 pub const BIN_DIAMETERS: f64 = 2.0;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 enum Order {
     /// Lowest centre first (discharge).
     LowestFirst,
-    /// Seeded random (consume).
+    /// Seeded random over the box (a consume of zone "box").
     Random,
+    /// Seeded random over the raceway's zone in the box, the cavity at this voidage and the cells
+    /// around it (a consume of zone "raceway", [`crate::raceway::burn_zone`]).
+    Raceway { voidage: f64 },
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -115,6 +121,8 @@ struct Scratch {
     gone: Vec<usize>,
     /// (bin, particle top) of a feed's column.
     heights: Vec<(usize, f64)>,
+    /// Per gas cell: in a raceway consume's zone.
+    zone: Vec<bool>,
 }
 
 /// Whether `x` lies in [lo, hi].
@@ -139,16 +147,22 @@ impl Sources {
             lo: s.min.into(),
             hi: s.max.into(),
             rate: s.rate,
-            start: s.start,
+            start: sc.sink_start(s, order != Order::LowestFirst),
             order,
             budget: 0.0,
             removed: 0.0,
+        };
+        let zone = |s: &crate::scenario::Sink| match sc.consume_zone(s) {
+            Zone::Box => Order::Random,
+            Zone::Raceway => Order::Raceway {
+                voidage: sc.output.raceway_voidage,
+            },
         };
         let sinks = sc
             .discharges
             .iter()
             .map(|s| sink(s, Order::LowestFirst))
-            .chain(sc.consumes.iter().map(|s| sink(s, Order::Random)))
+            .chain(sc.consumes.iter().map(|s| sink(s, zone(s))))
             .collect();
         let feeds = sc
             .feeds
@@ -180,13 +194,14 @@ impl Sources {
         self.sinks.is_empty() && self.feeds.is_empty()
     }
 
-    /// Call before every DEM step of `dt`: acts when an [`INTERVAL`] has passed.
-    pub fn before_dem_step(&mut self, system: &mut System, dt: f64) {
+    /// Call before every DEM step of `dt`: acts when an [`INTERVAL`] has passed. `gas` is the
+    /// coupling whose void fraction places a raceway consume.
+    pub fn before_dem_step(&mut self, system: &mut System, dt: f64, gas: Option<&Coupling>) {
         let t = system.time();
         if self.is_empty() || t + 0.5 * dt < self.next_action as f64 * INTERVAL {
             return;
         }
-        self.remove(system, t);
+        self.remove(system, t, gas);
         self.feed(system);
         self.last = t;
         self.next_action = ((t + 0.5 * dt) / INTERVAL).floor() as u64 + 1;
@@ -208,12 +223,13 @@ impl Sources {
     }
 
     /// Each sink's removals, by its budget.
-    fn remove(&mut self, system: &mut System, t: f64) {
+    fn remove(&mut self, system: &mut System, t: f64, gas: Option<&Coupling>) {
         let p = &system.particles;
         let Scratch {
             candidates,
             taken,
             gone,
+            zone,
             ..
         } = &mut self.scratch;
         taken.clear();
@@ -221,17 +237,41 @@ impl Sources {
         gone.clear();
         for (k, sink) in self.sinks.iter_mut().enumerate() {
             sink.budget += sink.rate * (t - self.last.max(sink.start)).max(0.0);
+            // The cell of each particle, where the sink keeps to a zone of cells.
+            let cells = match (sink.order, gas) {
+                (Order::Raceway { voidage }, Some(c)) => {
+                    let grid = c.gas().grid();
+                    let openings: Vec<Opening> = c
+                        .gas()
+                        .boundary_conditions()
+                        .tuyeres
+                        .iter()
+                        .map(Opening::from)
+                        .collect();
+                    raceway::burn_zone(c.void_fraction(), grid, &openings, voidage, zone);
+                    Some(grid)
+                }
+                _ => None,
+            };
+            let in_zone = |x: DVec3| {
+                cells.is_none_or(|g| {
+                    let c = g.cell_containing(x.to_array());
+                    zone[c[0] + g.n[0] * (c[1] + g.n[1] * c[2])]
+                })
+            };
             candidates.clear();
             candidates.extend(
                 (0..p.len())
-                    .filter(|&i| !taken[i] && inside(p.pos[i], sink.lo, sink.hi))
+                    .filter(|&i| {
+                        !taken[i] && inside(p.pos[i], sink.lo, sink.hi) && in_zone(p.pos[i])
+                    })
                     .map(|i| (p.pos[i].z, p.id[i], i)),
             );
             match sink.order {
                 Order::LowestFirst => {
                     candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
                 }
-                Order::Random => {
+                Order::Random | Order::Raceway { .. } => {
                     candidates.sort_unstable_by_key(|c| c.1);
                     let seed = seed_of(self.seed, 1, k, self.next_action);
                     candidates.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));

@@ -521,3 +521,75 @@ fn resumed_sources_continue_row_for_row() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+/// A consume of zone "raceway" (the default with a tuyere) in the golden tuyere slot, its box over
+/// the whole bed above the discharge: it starts with the blast (5 ms; no `start` given), keeps
+/// its rate, and takes only particles whose cells lie in the cavity or the layer of cells around
+/// it ([`sim::raceway::burn_zone`]), from the void fraction the coupling holds at that step.
+#[test]
+fn a_raceway_consume_burns_in_and_around_the_cavity_from_the_blast_on() {
+    let text = include_str!("../../../tests/scenarios/golden/tuyere-slot.toml")
+        .replace("end_time = 0.06", "end_time = 0.1")
+        + r#"
+[[consume]]
+min = [0.0, 0.0, 0.02]
+max = [0.12, 0.02, 0.16]
+rate = 0.02
+"#;
+    let mut m = build(&text);
+    let (rate, blast, end) = (0.02, 0.005, 0.1);
+    let mut zone = Vec::new();
+    let mut burnt = 0;
+    let mut outside_box_zone = 0;
+    while m.system.time() < end {
+        let t = m.system.time();
+        let before: std::collections::HashMap<u64, [f64; 3]> = (0..m.system.particles.len())
+            .map(|i| {
+                (
+                    m.system.particles.id[i],
+                    m.system.particles.pos[i].to_array(),
+                )
+            })
+            .collect();
+        let c = m.coupling.as_ref().unwrap();
+        let grid = c.gas().grid().clone();
+        let openings: Vec<_> = c
+            .gas()
+            .boundary_conditions()
+            .tuyeres
+            .iter()
+            .map(Into::into)
+            .collect();
+        sim::raceway::burn_zone(c.void_fraction(), &grid, &openings, 0.6, &mut zone);
+        step(&mut m);
+        let p = &m.system.particles;
+        let after: std::collections::HashSet<u64> = p.id.iter().copied().collect();
+        for (id, x) in before.iter().filter(|(id, _)| !after.contains(id)) {
+            if x[2] < 0.02 {
+                continue; // the discharge's
+            }
+            assert!(
+                t >= blast - 1e-12,
+                "particle {id} consumed at t = {t}, before the blast"
+            );
+            let cell = grid.cell_containing(*x);
+            let n = grid.n;
+            if !zone[cell[0] + n[0] * (cell[1] + n[1] * cell[2])] {
+                outside_box_zone += 1;
+            }
+            burnt += 1;
+        }
+    }
+    let removed = m.sources.removed_by_sink()[1];
+    let mass = 1000.0 * std::f64::consts::PI * 0.006f64.powi(3) / 6.0;
+    let expected = rate * (m.system.time() - blast);
+    assert_eq!(
+        outside_box_zone, 0,
+        "{outside_box_zone} of {burnt} burnt outside the zone"
+    );
+    assert!(burnt >= 10, "only {burnt} particles burnt");
+    assert!(
+        (removed - expected).abs() <= mass * (1.0 + 1e-9),
+        "consumed {removed} kg, expected {expected} kg within one particle ({mass} kg)"
+    );
+}

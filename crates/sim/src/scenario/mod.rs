@@ -23,7 +23,7 @@ pub use error::ScenarioError;
 use error::Source;
 pub use gas::{Gas, GasSetup, Inlet, Outlet, Probe, DEFAULT_BLAST_TEMPERATURE};
 use overrides::Override;
-pub use sources::{boxes_overlap, Feed, FixedBed, ParticleBox, Sink, Slab, Voidage};
+pub use sources::{boxes_overlap, Feed, FixedBed, ParticleBox, Sink, Slab, Voidage, Zone};
 
 /// A parsed and validated scenario, with every default filled in.
 #[derive(Debug, Clone, Serialize, Deserialize)]

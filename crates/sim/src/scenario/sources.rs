@@ -21,9 +21,57 @@ pub struct Sink {
     pub max: [f64; 3],
     /// kg/s.
     pub rate: f64,
-    /// s: removal starts here (e.g. once the bed has settled).
-    #[serde(default)]
-    pub start: f64,
+    /// s: removal starts here (e.g. once the bed has settled); `None`: at 0 for a discharge, at
+    /// the blast's start for a consume ([`Scenario::sink_start`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
+    /// A consume's zone within its box; `None`: the raceway when there is a tuyere, else the
+    /// whole box ([`Scenario::consume_zone`]). Not a discharge's key.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone: Option<Zone>,
+}
+
+/// Where in its box a consume takes particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Zone {
+    /// Anywhere in the box.
+    Box,
+    /// In the cells of the raceway and the layer of cells around it (`sim::sources`).
+    Raceway,
+}
+
+impl Scenario {
+    /// Time the blast starts: the earliest inlet `start`, `None` without an inlet.
+    pub fn blast_start(&self) -> Option<f64> {
+        (self.gas.iter().flat_map(|g| g.inlet.iter()))
+            .map(|i| i.start)
+            .reduce(f64::min)
+    }
+
+    /// Whether a `[[gas.inlet]]` is a tuyere.
+    pub fn has_tuyere(&self) -> bool {
+        (self.gas.iter().flat_map(|g| g.inlet.iter())).any(|i| i.is_tuyere())
+    }
+
+    /// A sink's start: as given, else 0 for a discharge and the blast's start for a consume
+    /// (combustion needs the blast).
+    pub fn sink_start(&self, sink: &Sink, consume: bool) -> f64 {
+        sink.start.unwrap_or(if consume {
+            self.blast_start().unwrap_or(0.0)
+        } else {
+            0.0
+        })
+    }
+
+    /// A consume's zone: as given, else the raceway when the scenario has a tuyere.
+    pub fn consume_zone(&self, sink: &Sink) -> Zone {
+        sink.zone.unwrap_or(if self.has_tuyere() {
+            Zone::Raceway
+        } else {
+            Zone::Box
+        })
+    }
 }
 
 /// `[[feed]]`: keeps the bed top over the region's horizontal extent at `stock_level` by adding
@@ -193,10 +241,27 @@ impl Checker<'_> {
     pub(super) fn sources(&self) -> Check {
         let s = self.0;
         for (i, sink) in s.discharges.iter().enumerate() {
-            self.sink(&format!("discharge.{i}"), sink)?;
+            let table = format!("discharge.{i}");
+            self.sink(&table, sink)?;
+            if sink.zone.is_some() {
+                return self.fail(
+                    &format!("{table}.zone"),
+                    "only a consume has a zone: a discharge takes the lowest particles of its box"
+                        .to_string(),
+                );
+            }
         }
         for (i, sink) in s.consumes.iter().enumerate() {
-            self.sink(&format!("consume.{i}"), sink)?;
+            let table = format!("consume.{i}");
+            self.sink(&table, sink)?;
+            if sink.zone == Some(Zone::Raceway) && !s.has_tuyere() {
+                return self.fail(
+                    &format!("{table}.zone"),
+                    "\"raceway\" needs a tuyere (a [[gas.inlet]] with a center): there is no \
+                     raceway without one; use \"box\""
+                        .to_string(),
+                );
+            }
         }
         for i in 0..s.feeds.len() {
             self.feed(i)?;
@@ -218,7 +283,10 @@ impl Checker<'_> {
     fn sink(&self, table: &str, sink: &Sink) -> Check {
         self.region(table, sink.min, sink.max)?;
         self.positive(&format!("{table}.rate"), sink.rate)?;
-        self.non_negative(&format!("{table}.start"), sink.start)
+        match sink.start {
+            Some(t) => self.non_negative(&format!("{table}.start"), t),
+            None => Ok(()),
+        }
     }
 
     fn feed(&self, i: usize) -> Check {

@@ -20,7 +20,8 @@ pub fn build(text: &str) -> Prepared {
 /// sub-cycle, then the particles.
 pub fn step(m: &mut Prepared) {
     let dt = m.derived.dt;
-    m.sources.before_dem_step(&mut m.system, dt);
+    m.sources
+        .before_dem_step(&mut m.system, dt, m.coupling.as_ref());
     if let Some(c) = m.coupling.as_mut() {
         c.before_dem_step(&mut m.system, dt).unwrap();
     }
