@@ -2,24 +2,11 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn raceway(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_raceway"))
-        .args(args)
-        .output()
-        .expect("run raceway")
-}
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = fs::remove_dir_all(&d);
-    d
-}
+use common::{is_sweep, python_with_vtk, raceway, root, scratch};
 
 /// Every bad scenario exits 2 with one message naming the file and the expected problem, and
 /// leaves no output directory behind.
@@ -62,19 +49,6 @@ fn bad_corpus_exits_2_without_output() {
         n += 1;
     }
     assert!(n >= 15);
-}
-
-/// True for a sweep file (a `base` key before any table): a study, not a scenario; the
-/// sweep tests check those.
-fn is_sweep(text: &str) -> bool {
-    text.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .take_while(|l| !l.starts_with('['))
-        .any(|l| {
-            l.strip_prefix("base")
-                .is_some_and(|r| r.trim_start().starts_with('='))
-        })
 }
 
 /// Every shipped example and every good corpus file validates.
@@ -195,10 +169,9 @@ fn run_writes_the_contract_outputs() {
 /// The snapshots open in VTK's own readers (those ParaView uses).
 #[test]
 fn snapshots_open_in_vtk() {
-    if std::env::var("RACEWAY_SKIP_VTK").as_deref() == Ok("1") {
-        eprintln!("NOTICE: RACEWAY_SKIP_VTK=1, skipping");
+    let Some(python) = python_with_vtk() else {
         return;
-    }
+    };
     let sc = write_scenario("vtk-balls", TWO_BALLS);
     let out = sc.parent().unwrap().join("out");
     assert!(raceway(&[
@@ -212,14 +185,18 @@ fn snapshots_open_in_vtk() {
     .success());
     let script = root().join("crates/vtkxml/tests/read_vtk.py");
     let snaps = out.join("snapshots");
-    let r = Command::new("python3")
+    let r = Command::new(&python)
         .arg(&script)
         .arg(snaps.join("particles_000001.vtp"))
         .arg(snaps.join("particles.pvd"))
         .output()
         .expect("python3");
     let stdout = String::from_utf8_lossy(&r.stdout);
-    assert!(r.status.success(), "VTK could not read the snapshots (is the `vtk` package installed? .ci/run installs it): {}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        r.status.success(),
+        "VTK could not read the snapshots: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     assert!(
         stdout.contains("particles_000001.vtp npoints 2"),
         "{stdout}"
@@ -256,6 +233,50 @@ fn set_overrides_and_dt_limit() {
         stderr.contains("run.dt") && stderr.contains("t_c/10"),
         "{stderr}"
     );
+}
+
+/// Values and keys a user can get wrong in ways the TOML parser words badly: a number beyond
+/// TOML's range says so and names its key, a type is named in words, and a huge unknown key is
+/// not echoed back whole.
+#[test]
+fn out_of_range_values_and_huge_keys_get_short_clear_messages() {
+    let sc = write_scenario("range-balls", TWO_BALLS);
+    let check = |set: &str| {
+        let r = raceway(&["check", sc.to_str().unwrap(), "--set", set]);
+        assert_eq!(r.status.code(), Some(2), "{set}");
+        let stderr = String::from_utf8_lossy(&r.stderr).into_owned();
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        stderr
+    };
+    let e = check("run.end_time=1e400");
+    assert!(
+        e.contains("run.end_time: 1e400 is out of range: a number must be finite"),
+        "{e}"
+    );
+    let e = check("run.seed=18446744073709551615");
+    assert!(
+        e.contains("run.seed: 18446744073709551615 is out of range")
+            && e.contains("9223372036854775807"),
+        "{e}"
+    );
+    let e = check("run.end_time=abc");
+    assert!(e.contains("expected a number") && !e.contains("f64"), "{e}");
+    let e = check("output.series_interval=true");
+    assert!(!e.contains("f64"), "{e}");
+    // A 5 MB unknown key in the file: one line of a few hundred bytes.
+    let huge = "k".repeat(5 << 20);
+    let text = format!("{TWO_BALLS}\n[{huge}]\nx = 1\n");
+    let big = write_scenario("huge-key", &text);
+    let r = raceway(&["check", big.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(
+        stderr.len() < 2000,
+        "{} bytes: {}",
+        stderr.len(),
+        &stderr[..300.min(stderr.len())]
+    );
+    assert!(stderr.contains("bytes in all"), "{stderr}");
 }
 
 /// A run that diverges stops with exit 1, says what, where and when, and keeps its output.
@@ -570,12 +591,11 @@ fn gas_run_writes_the_gas_outputs() {
     }
 
     // VTK opens a gas snapshot (and, through the .pvd, every one) with one tuple per cell.
-    if std::env::var("RACEWAY_SKIP_VTK").as_deref() == Ok("1") {
-        eprintln!("NOTICE: RACEWAY_SKIP_VTK=1, skipping the VTK part");
+    let Some(python) = python_with_vtk() else {
         return;
-    }
+    };
     let file = "gas_000003.vtr";
-    let r = Command::new("python3")
+    let r = Command::new(&python)
         .arg(root().join("crates/vtkxml/tests/read_vtk.py"))
         .arg(snaps.join(file))
         .arg(snaps.join("gas.pvd"))
@@ -584,7 +604,7 @@ fn gas_run_writes_the_gas_outputs() {
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(
         r.status.success(),
-        "VTK could not read the gas snapshots (is the `vtk` package installed? .ci/run installs it): {}",
+        "VTK could not read the gas snapshots: {}",
         String::from_utf8_lossy(&r.stderr)
     );
     let cells: usize = vtk_fact(&stdout, file, "ncells")[0].parse().unwrap();

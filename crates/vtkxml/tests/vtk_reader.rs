@@ -1,73 +1,33 @@
 //! Checks the writers against VTK's own XML readers (those ParaView uses),
 //! through `tests/read_vtk.py` and the `vtk` package from PyPI.
 //!
-//! If `vtk` is not importable the test tries `pip install vtk`; if that fails
-//! the test fails, because a silently skipped reader test proves nothing.
-//! Set `RACEWAY_SKIP_VTK=1` to skip it deliberately (e.g. offline).
+//! If `python3` cannot import `vtk`, the test installs it into a virtual environment under the
+//! target folder (once); where that is impossible (offline) it says so in one loud line and skips.
+//! Set `RACEWAY_SKIP_VTK=1` to skip it deliberately.
 
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use vtkxml::{write_points, write_rectilinear_grid, Array, Data, PvdSeries};
 
-fn python(args: &[&str]) -> Output {
-    Command::new("python3")
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| {
-            panic!("cannot run python3 ({e}); install Python 3 or set RACEWAY_SKIP_VTK=1 to skip")
-        })
+mod support {
+    pub mod python_vtk;
 }
-
-fn vtk_importable() -> bool {
-    python(&["-c", "import vtk"]).status.success()
-}
-
-/// Makes `import vtk` work or panics saying why; false means "skip".
-fn ensure_vtk() -> bool {
-    if std::env::var("RACEWAY_SKIP_VTK").as_deref() == Ok("1") {
-        eprintln!("NOTICE: RACEWAY_SKIP_VTK=1, skipping the VTK reader test");
-        return false;
-    }
-    if vtk_importable() {
-        return true;
-    }
-    eprintln!("python3 cannot import vtk; trying `python3 -m pip install --quiet vtk`");
-    let mut out = python(&["-m", "pip", "install", "--quiet", "vtk"]);
-    if !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("externally-managed")
-    {
-        // PEP 668 distributions refuse plain installs into the system Python.
-        out = python(&[
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--break-system-packages",
-            "vtk",
-        ]);
-    }
-    assert!(
-        vtk_importable(),
-        "the VTK reader test needs the Python `vtk` package, and installing it failed \
-         (pip exit {:?}):\n{}\nInstall it with `python3 -m pip install vtk`, \
-         or set RACEWAY_SKIP_VTK=1 to skip this test.",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    true
-}
+use support::python_vtk::python_with_vtk;
 
 /// What VTK saw, keyed by (file name, fact), as printed by read_vtk.py.
 struct Facts(HashMap<(String, String), Vec<String>>);
 
 impl Facts {
-    fn read(files: &[PathBuf]) -> Self {
+    fn read(python: &Path, files: &[PathBuf]) -> Self {
         let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_vtk.py");
-        let mut args = vec![script.to_str().unwrap()];
-        args.extend(files.iter().map(|f| f.to_str().unwrap()));
-        let out = python(&args);
+        let out = Command::new(python)
+            .arg(script)
+            .args(files)
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
         let stdout = String::from_utf8(out.stdout).unwrap();
         assert!(
             out.status.success(),
@@ -129,9 +89,9 @@ impl Facts {
 
 #[test]
 fn vtk_reads_what_we_write() {
-    if !ensure_vtk() {
+    let Some(python) = python_with_vtk() else {
         return;
-    }
+    };
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("vtk_reader");
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
@@ -236,7 +196,7 @@ fn vtk_reads_what_we_write() {
     let mut series = PvdSeries::open_existing(&pvd, 0.1).unwrap();
     series.push(0.2, "particles_2.vtp").unwrap();
 
-    let facts = Facts::read(&[vtp, empty, single, vtr, pvd]);
+    let facts = Facts::read(&python, &[vtp, empty, single, vtr, pvd]);
     eprintln!("VTK version {}", facts.get("vtk", "version")[0]);
 
     // --- particles_2.vtp

@@ -44,3 +44,7 @@ pub fn is_sweep(text: &str) -> bool {
                 .is_some_and(|r| r.trim_start().starts_with('='))
         })
 }
+
+#[path = "../../../vtkxml/tests/support/python_vtk.rs"]
+mod python_vtk;
+pub use python_vtk::python_with_vtk;

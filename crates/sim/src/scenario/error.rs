@@ -10,7 +10,7 @@ use super::overrides::Override;
 /// Bad input in a scenario: one line that names the file, the key (and line where known) and what is
 /// wrong, e.g. `examples/x.toml: line 12: contact.particle.restitution: must be in (0, 1], got 1.5`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{file}: {}{message}", location(.line, .key))]
+#[error("{file}: {}{}", location(.line, .key), one_line(.message))]
 pub struct ScenarioError {
     /// The scenario file as given, or `--set` for a malformed override.
     pub file: String,
@@ -28,7 +28,7 @@ fn location(line: &Option<usize>, key: &Option<String>) -> String {
         s.push_str(&format!("line {n}: "));
     }
     if let Some(k) = key {
-        s.push_str(k);
+        s.push_str(&shorten(k));
         s.push_str(": ");
     }
     s
@@ -144,14 +144,51 @@ fn quoted_after<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
     Some(&rest[..rest.find('`')?])
 }
 
-/// Error messages must stay on one line (the contract: one message on stderr).
+/// Error messages must stay on one line (the contract: one message on stderr), with the
+/// deserialiser's type names in words and no word (an echoed key, a long string) beyond
+/// [`LONGEST`] bytes.
 fn one_line(message: &str) -> String {
-    message
+    let joined = message
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join("; ")
+        .join("; ");
+    plain_types(&joined)
+        .split(' ')
+        .map(shorten)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Longest word of a message, or key, echoed back, bytes.
+const LONGEST: usize = 200;
+
+/// `s` cut to [`LONGEST`] bytes (at a character boundary) with the full length said, if longer.
+fn shorten(s: &str) -> String {
+    if s.len() <= LONGEST {
+        return s.to_owned();
+    }
+    let mut end = LONGEST;
+    while !s.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}… ({} bytes in all)", &s[..end], s.len())
+}
+
+/// serde's Rust type names as a user reads them.
+fn plain_types(message: &str) -> String {
+    [
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+    ]
+    .iter()
+    .fold(message.to_owned(), |m, (rust, words)| {
+        m.replace(rust, words)
+    })
 }
 
 /// 1-based line of a byte offset (clamped to the text, so any offset is safe).

@@ -39,6 +39,9 @@ impl Override {
             ));
         }
         let raw = raw.trim();
+        if let Some(message) = out_of_range(raw) {
+            return Err(bad(Some(key), message));
+        }
         let mut value = Value::from_str(raw).unwrap_or_else(|_| Value::from(raw));
         value.decor_mut().clear();
         Ok(Override {
@@ -60,6 +63,25 @@ impl Override {
     fn key(&self) -> String {
         self.path.join(".")
     }
+}
+
+/// Why a number written as `raw` cannot be a TOML value, if that is why it would otherwise be
+/// taken as a string: TOML's integers are 64-bit signed, and a float must be finite.
+fn out_of_range(raw: &str) -> Option<String> {
+    let digits = raw.strip_prefix(['-', '+']).unwrap_or(raw).replace('_', "");
+    if !digits.is_empty()
+        && digits.bytes().all(|b| b.is_ascii_digit())
+        && raw.parse::<i64>().is_err()
+    {
+        return Some(format!(
+            "{raw} is out of range: a whole number goes from -2^63 to 2^63-1 ({}), TOML's limit",
+            i64::MAX
+        ));
+    }
+    let number = raw.parse::<f64>().ok()?;
+    let word = raw.trim_start_matches(['-', '+']).to_ascii_lowercase();
+    (number.is_infinite() && !word.starts_with("inf"))
+        .then(|| format!("{raw} is out of range: a number must be finite, within ±1.8e308"))
 }
 
 /// Applies every override of `source`, in order, and returns the resulting TOML text.
