@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use gas::{BoxFace, FaceBc};
 use progress::Reporter;
 use sim::build::{prepare, Derived, Prepared};
+use sim::memory;
 use sim::run::{estimate_wall_time, resume, run, Outcome, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
 use std::path::{Path, PathBuf};
@@ -288,6 +289,17 @@ fn check_command(path: &Path, sets: &[String], estimate: bool) -> ExitCode {
     );
     println!("steps           {}", d.steps);
     println!("verlet skin     {:.6e} m", d.skin);
+    let m = sc.memory_estimate();
+    println!(
+        "memory          about {} at the start (gas {}, particles {}){}",
+        memory::human_bytes(m.total()),
+        memory::human_bytes(m.gas),
+        memory::human_bytes(m.particles),
+        memory::machine_memory().map_or(String::new(), |b| format!(
+            "; this machine has {}",
+            memory::human_bytes(b)
+        ))
+    );
     if let Some(g) = sc.gas_setup() {
         print_gas(&g, d);
     }

@@ -279,6 +279,40 @@ fn out_of_range_values_and_huge_keys_get_short_clear_messages() {
     assert!(stderr.contains("bytes in all"), "{stderr}");
 }
 
+/// `check` prints the memory estimate, and a grid beyond the machine's memory is refused with
+/// exit 2 before anything is allocated (it used to abort in an allocation), and `run` leaves
+/// no output behind.
+#[test]
+fn memory_is_estimated_and_a_grid_too_large_is_refused() {
+    let sc = root().join("examples/quick-slot.toml");
+    let r = raceway(&["check", sc.to_str().unwrap(), "--no-estimate"]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("memory          about"), "{stdout}");
+    let machine = sim::memory::machine_memory().unwrap_or(f64::INFINITY);
+    // 99 million cells, about 69 GB, just under the cell limit.
+    if machine > 60e9 {
+        eprintln!("NOTICE: this machine has more than 60 GB: the refusal is not tried");
+        return;
+    }
+    let out = scratch("memory-refused");
+    let r = raceway(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "gas.cells=[1000,1000,99]",
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("gas.cells: [1000, 1000, 99] cells need about 69.3 GB")
+            && stderr.contains("more than this machine's"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
 /// A run that diverges stops with exit 1, says what, where and when, and keeps its output.
 #[test]
 fn divergence_stops_cleanly() {

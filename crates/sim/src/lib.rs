@@ -6,6 +6,7 @@ pub mod checkpoint;
 pub mod coupling;
 pub mod efficiency;
 pub mod fill;
+pub mod memory;
 pub mod output;
 pub mod raceway;
 pub mod run;

@@ -407,6 +407,15 @@ impl Scenario {
                 n.saturating_add(f.count)
             })
     }
+
+    /// Memory at the start of the run ([`crate::memory`]): the gas grid and the particles placed
+    /// (a prepared bed's are not counted: they are not known before it is read).
+    pub fn memory_estimate(&self) -> crate::memory::Estimate {
+        let cells = self.gas.as_ref().map_or(0.0, |g| {
+            g.cells.iter().map(|&c| c.max(0) as f64).product::<f64>()
+        });
+        crate::memory::Estimate::new(cells, self.particle_count())
+    }
 }
 
 /// Reads the scenario at `path`, applies the `--set KEY=VALUE` overrides in `sets`, parses strictly and

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use ::gas::{tuyere_flow, Grid};
 
 use super::{ContactParams, Face, Gas, Inlet, Scenario, ScenarioError};
+use crate::memory;
 
 pub(super) type Check = Result<(), ScenarioError>;
 
@@ -32,13 +33,46 @@ pub(super) fn check(s: &Scenario) -> Check {
     c.output()?;
     c.gas()?;
     c.probes()?;
-    c.sources()
+    c.sources()?;
+    c.memory()
 }
 
 /// The checks, over the scenario; `sources.rs` adds its own.
 pub(super) struct Checker<'a>(pub(super) &'a Scenario);
 
 impl Checker<'_> {
+    /// The estimate of [`crate::memory`] within the machine's memory, where that is known: a
+    /// grid or a bed too large is refused before anything is allocated.
+    fn memory(&self) -> Check {
+        let s = self.0;
+        let e = s.memory_estimate();
+        let Some(machine) = memory::machine_memory() else {
+            return Ok(());
+        };
+        if e.total() <= machine {
+            return Ok(());
+        }
+        let (key, what) = if e.gas >= e.particles {
+            let cells = s.gas.as_ref().map_or([0; 3], |g| g.cells);
+            let need = memory::human_bytes(e.gas);
+            ("gas.cells", format!("{cells:?} cells need about {need}"))
+        } else {
+            let need = memory::human_bytes(e.particles);
+            (
+                "particles",
+                format!("{} particles need about {need}", s.particle_count()),
+            )
+        };
+        self.fail(
+            key,
+            format!(
+                "{what}, {} in all, more than this machine's {} of memory",
+                memory::human_bytes(e.total()),
+                memory::human_bytes(machine)
+            ),
+        )
+    }
+
     pub(super) fn fail(&self, key: &str, message: String) -> Check {
         Err(self.0.error(key, message))
     }
