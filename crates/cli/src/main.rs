@@ -473,6 +473,13 @@ fn finish(result: Result<Outcome, RunError>, out: &Path, quiet: bool) -> ExitCod
             eprintln!("{e}; output in {}", out.display());
             ExitCode::from(130)
         }
+        Err(e) if !out.is_dir() => {
+            eprintln!(
+                "error: {e}; the output directory {} is gone, with what was written to it",
+                out.display()
+            );
+            ExitCode::from(1)
+        }
         Err(e) => {
             eprintln!(
                 "error: {e}; the output written so far is kept in {}",

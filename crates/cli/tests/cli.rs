@@ -313,6 +313,51 @@ fn memory_is_estimated_and_a_grid_too_large_is_refused() {
     assert!(!out.exists());
 }
 
+/// An output directory deleted under a running run: the next file the run cannot write (here
+/// its checkpoint, which used to exit 2 as if the input were bad) stops it with exit 1, naming
+/// that file and saying the directory is gone.
+#[test]
+fn a_deleted_output_directory_stops_the_run_with_exit_1() {
+    let sc = root().join("examples/settle-box.toml");
+    let out = scratch("deleted-out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_raceway"))
+        .args(["run", sc.to_str().unwrap(), "--quiet", "--threads", "1"])
+        .args(["--out", out.to_str().unwrap()])
+        .args([
+            "--set",
+            "run.end_time=1000",
+            "--set",
+            "output.snapshot_interval=1e-3",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !out.join("series.csv").exists() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    fs::remove_dir_all(&out).unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("the run went on for two minutes after its directory was deleted");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("cannot write output: "), "{stderr}");
+    assert!(stderr.contains(out.to_str().unwrap()), "{stderr}");
+    assert!(stderr.contains("is gone"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+}
+
 /// A run that diverges stops with exit 1, says what, where and when, and keeps its output.
 #[test]
 fn divergence_stops_cleanly() {

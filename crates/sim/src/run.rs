@@ -445,7 +445,11 @@ impl Simulation {
             coupling: self.coupling.as_ref(),
             run: &run,
         };
-        checkpoint::write(&self.out.join(checkpoint::FILE), &ck).map_err(RunError::Checkpoint)
+        // A checkpoint the run cannot write is output it failed to write (exit 1), not bad input.
+        checkpoint::write(&self.out.join(checkpoint::FILE), &ck).map_err(|e| match e {
+            CheckpointError::Io(path, source) => RunError::Output(OutputError { path, source }),
+            other => RunError::Checkpoint(other),
+        })
     }
 }
 
