@@ -341,7 +341,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         if !self.config.frozen {
             let (excess, outside, max_speed2) = self.kick_drift(dt);
             if outside && self.check_faces()? {
-                self.remove_escaped();
+                self.remove_escaped(dt);
             }
             if self.neighbours.is_stale(excess[0] + excess[1]) {
                 self.rebuild(false);
@@ -460,7 +460,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     }
 
     /// Removes every particle whose centre is outside the box, booking the energy it carries.
-    fn remove_escaped(&mut self) {
+    /// It leaves between the drift and the second half kick, with its position at the step's end
+    /// and its velocity at the half step; the half kick of its last force completes the velocity
+    /// first, so that the energy booked is the one at the step's end (exact in free fall, where
+    /// the half-step velocity alone was short by m·v·g·Δt/2).
+    fn remove_escaped(&mut self, dt: f64) {
         let (lo, hi) = (self.config.domain_min, self.config.domain_max);
         let outside = |x: DVec3| x.cmplt(lo).any() || x.cmpgt(hi).any();
         let keep: Vec<u32> = (0..self.particles.len() as u32)
@@ -469,6 +473,11 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let gone: Vec<usize> = (0..self.particles.len())
             .filter(|&i| outside(self.particles.pos[i]))
             .collect();
+        let p = &mut self.particles;
+        for &i in &gone {
+            p.vel[i] += 0.5 * dt * p.inv_mass[i] * p.force[i];
+            p.omega[i] += 0.5 * dt * p.inv_inertia[i] * p.torque[i];
+        }
         self.remove(&gone, &keep);
         self.lost += gone.len() as u64;
     }

@@ -190,3 +190,62 @@ fn removal_may_add_pairs_to_the_list() {
         p.vel
     );
 }
+
+/// An open floor: spheres released from rest at heights h_k = (k + 1)·2 cm above it, 2 cm apart
+/// so that they never touch, leave when their centres cross it, at t_k = √(2h_k/g). After each
+/// step, `lost()` counts exactly those whose t_k has passed (to one step), nothing goes to
+/// `removed_mass` (that is the sinks'), and the energy they carried out is booked, so the
+/// ledger's total stays what it was.
+#[test]
+fn an_open_floor_counts_what_leaves_through_it() {
+    let g = 9.81;
+    let mut cfg = config(0.9, 0.3, [true, true, true, true, false, true]);
+    cfg.gravity = DVec3::new(0.0, 0.0, -g);
+    let floor = cfg.domain_min.z;
+    let n = 20;
+    let heights: Vec<f64> = (0..n).map(|k| 0.02 * (k + 1) as f64).collect();
+    let ps: Vec<_> = heights
+        .iter()
+        .enumerate()
+        .map(|(k, &h)| {
+            // Alternate sides of the box's axis, so that neighbours are 2.8 cm apart.
+            let x = if k % 2 == 0 { -0.01 } else { 0.01 };
+            particle(
+                k as u64,
+                DVec3::new(x, 0.0, floor + h),
+                DVec3::ZERO,
+                DVec3::ZERO,
+            )
+        })
+        .collect();
+    let mut sys: System = System::new(cfg, ps).unwrap();
+    let before = sys.energy().total();
+    let dt = 1e-4;
+    for _ in 0..3000 {
+        sys.step(dt).unwrap();
+        let t = sys.time();
+        let gone = heights
+            .iter()
+            .filter(|&&h| (2.0 * h / g).sqrt() < t - dt)
+            .count() as u64;
+        let maybe = heights
+            .iter()
+            .filter(|&&h| (2.0 * h / g).sqrt() <= t + dt)
+            .count() as u64;
+        assert!(
+            sys.lost() >= gone && sys.lost() <= maybe,
+            "t = {t}: lost {} with {gone}..{maybe} due",
+            sys.lost()
+        );
+        assert_eq!(sys.lost() as usize + sys.particles.len(), n);
+    }
+    assert_eq!(sys.lost(), n as u64, "all have fallen through by 0.3 s");
+    assert_eq!(sys.removed_mass(), 0.0);
+    let after = sys.energy();
+    assert!(after.removed != 0.0, "the energy carried out is booked");
+    assert!(
+        (after.total() - before).abs() <= 1e-9 * before.abs().max(mass() * g * 0.4),
+        "ledger {} against {before}",
+        after.total()
+    );
+}
