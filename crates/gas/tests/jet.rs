@@ -2,9 +2,11 @@
 //! cavity's pressure, not a sink below its surroundings, and the pressure falls away from the
 //! cavity through the bed.
 
+mod common;
+
 use gas::{
-    drag, BoundaryConditions, BoxFace, CellField, FaceBc, FaceField, FaceFields, GasProps,
-    GasSolver, Grid, Ramp, Tuyere,
+    BoundaryConditions, BoxFace, CellField, FaceBc, FaceFields, GasProps, GasSolver, Grid, Ramp,
+    Tuyere,
 };
 
 const AIR: GasProps = GasProps::AIR_20C;
@@ -44,26 +46,13 @@ fn cavity_flow(
         (x / cavity).powi(2) + ((z - zc) / (0.6 * cavity)).powi(2) < 1.0
     };
     let eps = CellField::from_fn(&grid, |i, _, k| if open(i, k) { 1.0 } else { 0.4 });
-    let face_k = |a: usize, c: [usize; 3], u: f64| {
-        let mut lo = c;
-        lo[a] = lo[a].saturating_sub(1);
-        let hi: [usize; 3] = std::array::from_fn(|b| c[b].min(n[b] - 1));
-        let e = 0.5 * (eps.get(lo[0], lo[1], lo[2]) + eps.get(hi[0], hi[1], hi[2]));
-        if e == 1.0 {
-            0.0
-        } else {
-            drag::fp(e, drag::reynolds(e, u, &AIR, 0.003), &AIR, 0.003)
-        }
-    };
     let zero = FaceFields::zeros(&grid);
     let mut k = FaceFields::zeros(&grid);
     let jy = grid.cell_containing([0.0, size[1] / 2.0, 0.0])[1];
     let mut mean = vec![vec![0.0; n[2]]; n[0]];
     let (mut t, mut span) = (0.0, 0.0);
     while t < 0.06 {
-        k.x = FaceField::from_fn(&grid, |i, j, l| face_k(0, [i, j, l], s.u().get(i, j, l)));
-        k.y = FaceField::from_fn(&grid, |i, j, l| face_k(1, [i, j, l], s.v().get(i, j, l)));
-        k.z = FaceField::from_fn(&grid, |i, j, l| face_k(2, [i, j, l], s.w().get(i, j, l)));
+        common::frozen_bed_drag(&s, &eps, &AIR, &mut k);
         let dt = s.max_stable_dt(&eps);
         let r = s.step(dt, t, &eps, &eps, &k, &zero).unwrap();
         assert!(r.converged, "t = {t}: {r:?}");

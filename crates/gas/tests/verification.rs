@@ -1,5 +1,7 @@
 //! Closed-form checks of the gas solver (DESIGN §2.3–2.4).
 
+mod common;
+
 use gas::{
     drag, BoundaryConditions, BoxFace, CellField, FaceBc, FaceFields, GasProps, GasSolver, Grid,
     Ramp, SolaParams, StepReport, Tuyere,
@@ -556,25 +558,11 @@ fn cavity_jet(courant: f64, overshoot: f64) -> (f64, f64, f64) {
         z > 0.45 || (x < 0.1 && (z - 0.105).abs() < 0.05)
     };
     let eps = CellField::from_fn(&g, |i, _, k| if open(i, k) { 1.0 } else { 0.4 });
-    // Drag on a face from the mean ε of the two cells beside it (the one cell at a boundary).
-    let face_k = |a: usize, c: [usize; 3], u: f64| {
-        let mut lo = c;
-        lo[a] = lo[a].saturating_sub(1);
-        let hi: [usize; 3] = std::array::from_fn(|b| c[b].min(n[b] - 1));
-        let e = 0.5 * (eps.get(lo[0], lo[1], lo[2]) + eps.get(hi[0], hi[1], hi[2]));
-        if e == 1.0 {
-            0.0
-        } else {
-            drag::fp(e, drag::reynolds(e, u, &AIR, 0.003), &AIR, 0.003)
-        }
-    };
     let zero = FaceFields::zeros(&g);
     let mut k = FaceFields::zeros(&g);
     let (mut t, mut sum, mut sum2, mut span, mut sweeps, mut steps) = (0.0, 0.0, 0.0, 0.0, 0, 0);
     while t < 0.035 {
-        k.x = gas::FaceField::from_fn(&g, |i, j, l| face_k(0, [i, j, l], s.u().get(i, j, l)));
-        k.y = gas::FaceField::from_fn(&g, |i, j, l| face_k(1, [i, j, l], s.v().get(i, j, l)));
-        k.z = gas::FaceField::from_fn(&g, |i, j, l| face_k(2, [i, j, l], s.w().get(i, j, l)));
+        common::frozen_bed_drag(&s, &eps, &AIR, &mut k);
         let dt = overshoot * s.max_stable_dt(&eps);
         let r = s.step(dt, t, &eps, &eps, &k, &zero).unwrap();
         assert!(r.converged, "t = {t}: {r:?}");
