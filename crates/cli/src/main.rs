@@ -441,6 +441,12 @@ fn threads_setup(threads: Option<usize>) -> Result<(), ExitCode> {
         })
 }
 
+/// Runs `work` on a thread of the pool, so that its parallel loops start there: from outside,
+/// each loop would hand its work to the pool and sleep until woken, a cost every pass pays.
+fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| work())
+}
+
 /// Ctrl-C asks the run to stop at the next step, after writing a checkpoint.
 fn stop_flag() -> &'static AtomicBool {
     static STOP: AtomicBool = AtomicBool::new(false);
@@ -509,7 +515,7 @@ fn run_command(path: &Path, out: Option<PathBuf>, sets: &[String], opts: RunOpts
         return code;
     }
     let mut reporter = Reporter::new(quiet, log_interval);
-    let result = run(&sc, prepared, &out, &mut |p| reporter.show(p), stop_flag());
+    let result = on_pool(|| run(&sc, prepared, &out, &mut |p| reporter.show(p), stop_flag()));
     reporter.finish();
     finish(result, &out, quiet)
 }
@@ -525,7 +531,8 @@ fn resume_command(dir: &Path, end_time: Option<f64>, opts: RunOpts) -> ExitCode 
         return code;
     }
     let mut reporter = Reporter::new(quiet, log_interval);
-    let result = resume(dir, end_time, &mut |p| reporter.show(p), stop_flag()).map(|(_, o)| o);
+    let result =
+        on_pool(|| resume(dir, end_time, &mut |p| reporter.show(p), stop_flag()).map(|(_, o)| o));
     reporter.finish();
     finish(result, dir, quiet)
 }

@@ -76,7 +76,7 @@ fn check(name: &str, pinned: [u64; 3]) {
 fn settle_box_is_unchanged() {
     check(
         "settle-box",
-        [0x9e77865e0c31c073, 0xc3341af77de93be4, 0x95af43ae8b2581d7],
+        [0x314b8232c8a96747, 0xc3341af77de93be4, 0xa95ea31dfe6acc5b],
     );
 }
 
@@ -84,6 +84,6 @@ fn settle_box_is_unchanged() {
 fn tuyere_slot_is_unchanged() {
     check(
         "tuyere-slot",
-        [0x992c7fefbc91a75b, 0x41c5465b0f3300c1, 0xfe818627b12b6322],
+        [0x019a859e252dfd14, 0xea1aaa123601fa1f, 0x6d494f2cf3fb8305],
     );
 }

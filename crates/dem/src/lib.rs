@@ -5,10 +5,13 @@
 //! Knows nothing of gas or scenarios: the coupler and the run loop live in `sim`.
 
 pub mod contact;
+mod first_bad;
 pub mod ledger;
 pub mod neighbour;
+mod pairs;
 pub mod particles;
 pub mod system;
+mod walls;
 
 pub use contact::{ContactParams, LinearSpringDashpot, MindlinCoulomb, MINDLIN_RATIO};
 pub use ledger::Energy;

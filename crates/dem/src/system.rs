@@ -1,15 +1,18 @@
 //! The DEM model: particles, walls, contacts and the velocity-Verlet step.
 
 use crate::contact::{
-    dashpot_weight, reduced_mass, rotate_into_plane, ContactParams, LinearSpringDashpot,
-    MindlinCoulomb, NormalLaw, TangentialLaw,
+    reduced_mass, ContactParams, LinearSpringDashpot, MindlinCoulomb, NormalLaw, TangentialLaw,
 };
+use crate::first_bad::FirstBad;
 use crate::ledger::{sum_fixed_order, Energy};
 use crate::neighbour::NeighbourList;
+use crate::pairs::{self, pair_kernel, Acc, Blocks};
 use crate::particles::{NewParticle, Particles};
+use crate::walls::{Body, WallSums, Walls};
 use glam::DVec3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
+
+mod population;
 
 /// Particles per parallel task in per-particle loops.
 const CHUNK: usize = 512;
@@ -17,8 +20,7 @@ const CHUNK: usize = 512;
 /// Rebuilds between two spatial sorts of the particle arrays.
 const SORT_EVERY_BUILDS: u64 = 20;
 
-/// Box faces in the order x-, x+, y-, y+, z-, z+.
-pub const FACES: usize = 6;
+pub use crate::walls::FACES;
 
 /// Static description of a DEM model.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -69,17 +71,6 @@ impl std::fmt::Display for Divergence {
 
 impl std::error::Error for Divergence {}
 
-/// Result of one pair's force evaluation, gathered per particle afterwards.
-#[derive(Debug, Clone, Copy, Default)]
-struct PairOut {
-    /// Force on the first particle; the second gets the opposite.
-    force: DVec3,
-    /// n × F_t: torque per unit lever arm, the same for both particles (DESIGN §2.1, eq. 8).
-    arm: DVec3,
-    /// Energy dissipated this step (paper eq. 19), shared half and half.
-    dissipated: f64,
-}
-
 /// A DEM model over a box, generic over the contact law so the pair loop is monomorphised.
 pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = MindlinCoulomb> {
     pub particles: Particles,
@@ -87,7 +78,9 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     pair_law: (N, T),
     wall_law: [(N, T); FACES],
     neighbours: NeighbourList,
-    pairs: Vec<PairOut>,
+    /// Per-particle sums of the pair pass, zeroed again as the gather reads them.
+    acc: Vec<Acc>,
+    blocks: Blocks,
     /// Tangential spring of each particle against each face.
     wall_history: Vec<[DVec3; FACES]>,
     /// Bit f set when the spring against face f is loaded, so that idle springs are never read.
@@ -154,22 +147,6 @@ fn wall_laws<N: FromParams, T: FromParams>(config: &Config) -> [(N, T); FACES] {
         .map(|c| (N::from_params(&c), T::from_params(&c)))
 }
 
-/// The first offending index, found deterministically whatever the thread count.
-struct FirstBad(AtomicU32);
-
-impl FirstBad {
-    fn new() -> Self {
-        Self(AtomicU32::new(u32::MAX))
-    }
-    fn flag(&self, i: usize) {
-        self.0.fetch_min(i as u32, Ordering::Relaxed);
-    }
-    fn get(&self) -> Option<usize> {
-        let v = self.0.load(Ordering::Relaxed);
-        (v != u32::MAX).then_some(v as usize)
-    }
-}
-
 impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
     /// Creates the model and evaluates the initial forces, so that the first step starts from
     /// a consistent state.
@@ -191,7 +168,8 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             neighbours: NeighbourList::new(config.skin),
             config,
             particles,
-            pairs: Vec::new(),
+            acc: Vec::new(),
+            blocks: Blocks::default(),
             wall_history: vec![[DVec3::ZERO; FACES]; n],
             wall_touch: vec![0; n],
             time: 0.0,
@@ -226,7 +204,6 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
     /// is rebuilt with the new skin; the springs of every pair in contact carry over, since
     /// contacts lie within any skin.
     pub fn from_state(config: Config, state: SystemState) -> Self {
-        let pairs = vec![PairOut::default(); state.neighbours.pairs()];
         let reskin = config.skin != state.neighbours.skin();
         let mut neighbours = state.neighbours;
         neighbours.restore_half_skins(state.particles.len());
@@ -239,7 +216,8 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             config,
             particles: state.particles,
             neighbours,
-            pairs,
+            acc: Vec::new(),
+            blocks: Blocks::default(),
             wall_history: state.wall_history,
             wall_touch: state.wall_touch,
             time: state.time,
@@ -258,8 +236,8 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             sys.bin();
             sys.neighbours
                 .build(&sys.particles.pos, &sys.particles.radius, None);
-            sys.pairs.resize(sys.neighbours.pairs(), PairOut::default());
         }
+        sys.after_build();
         sys
     }
 }
@@ -310,8 +288,9 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let p = &self.particles;
         let v3 = std::mem::size_of::<DVec3>();
         let per_particle = 6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
-        let per_pair = std::mem::size_of::<PairOut>() + v3 + 4 + 4;
-        p.len() * per_particle + self.pairs.len() * per_pair
+        let per_particle = per_particle + std::mem::size_of::<Acc>();
+        let per_pair = v3 + 4 + 4;
+        p.len() * per_particle + self.neighbours.pairs() * per_pair
     }
 
     /// Smallest contact duration over particle–particle and particle–wall contacts.
@@ -459,77 +438,6 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         }
     }
 
-    /// Removes every particle whose centre is outside the box, booking the energy it carries.
-    /// It leaves between the drift and the second half kick, with its position at the step's end
-    /// and its velocity at the half step; the half kick of its last force completes the velocity
-    /// first, so that the energy booked is the one at the step's end (exact in free fall, where
-    /// the half-step velocity alone was short by m·v·g·Δt/2).
-    fn remove_escaped(&mut self, dt: f64) {
-        let (lo, hi) = (self.config.domain_min, self.config.domain_max);
-        let outside = |x: DVec3| x.cmplt(lo).any() || x.cmpgt(hi).any();
-        let keep: Vec<u32> = (0..self.particles.len() as u32)
-            .filter(|&i| !outside(self.particles.pos[i as usize]))
-            .collect();
-        let gone: Vec<usize> = (0..self.particles.len())
-            .filter(|&i| outside(self.particles.pos[i]))
-            .collect();
-        let p = &mut self.particles;
-        for &i in &gone {
-            p.vel[i] += 0.5 * dt * p.inv_mass[i] * p.force[i];
-            p.omega[i] += 0.5 * dt * p.inv_inertia[i] * p.torque[i];
-        }
-        self.remove(&gone, &keep);
-        self.lost += gone.len() as u64;
-    }
-
-    /// Removes the particles in the given slots (any order, repeats ignored), booking the energy
-    /// they carry (kinetic, potential, their springs) and their mass. For sinks: they do not
-    /// count as lost. Slots change afterwards; ids do not.
-    pub fn remove_particles(&mut self, slots: &[usize]) {
-        let n = self.particles.len();
-        let mut gone = slots.to_vec();
-        gone.sort_unstable();
-        gone.dedup();
-        if gone.is_empty() {
-            return;
-        }
-        let mut is_gone = vec![false; n];
-        for &i in &gone {
-            is_gone[i] = true;
-        }
-        let keep: Vec<u32> = (0..n as u32).filter(|&i| !is_gone[i as usize]).collect();
-        self.removed_mass += gone.iter().map(|&i| self.particles.mass[i]).sum::<f64>();
-        self.remove(&gone, &keep);
-    }
-
-    /// Removes the slots in `gone` (sorted), keeping `keep` (the complement, sorted).
-    fn remove(&mut self, gone: &[usize], keep: &[u32]) {
-        let g = self.config.gravity;
-        let p = &self.particles;
-        for &i in gone {
-            let m = p.mass[i];
-            self.removed_energy += 0.5 * m * p.vel[i].length_squared()
-                + 0.5 * p.omega[i].length_squared() / p.inv_inertia[i]
-                - m * g.dot(p.pos[i]);
-            self.removed_dissipated += p.dissipated[i];
-            self.removed_external_work += p.external_work[i];
-            // Springs of its contacts vanish with it.
-            let nl = &self.neighbours;
-            let own = nl.offsets[i] as usize..nl.offsets[i + 1] as usize;
-            let rev = nl.rev_pairs[nl.rev_offsets[i] as usize..nl.rev_offsets[i + 1] as usize]
-                .iter()
-                .map(|&q| q as usize);
-            for q in own.chain(rev) {
-                let (a, b) = (nl.first[q] as usize, nl.partner[q] as usize);
-                self.removed_energy += self.pair_elastic(a, b, nl.history[q]);
-            }
-            for f in 0..FACES {
-                self.removed_energy += self.wall_elastic(i, f);
-            }
-        }
-        self.permute(keep);
-    }
-
     /// Reorders the particles (new slot k = old slot `old_of_new[k]`) and rebuilds.
     fn permute(&mut self, old_of_new: &[u32]) {
         self.particles.permute(old_of_new);
@@ -547,8 +455,13 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             &self.particles.radius,
             Some(old_of_new),
         );
-        self.pairs
-            .resize(self.neighbours.pairs(), PairOut::default());
+        self.after_build();
+    }
+
+    /// Fits the pair pass to a new list: its blocks, and one sum per particle.
+    fn after_build(&mut self) {
+        self.blocks.plan(&self.neighbours, self.particles.len());
+        self.acc.resize(self.particles.len(), Acc::default());
     }
 
     fn bin(&mut self) {
@@ -572,8 +485,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             self.neighbours
                 .build(&self.particles.pos, &self.particles.radius, None);
         }
-        self.pairs
-            .resize(self.neighbours.pairs(), PairOut::default());
+        self.after_build();
     }
 
     /// Evaluates all forces and torques, then applies the second half kick of `kick`.
@@ -602,26 +514,24 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         max_speed: f64,
     ) -> Result<(), Divergence> {
         let p = &self.particles;
-        let nl = &mut self.neighbours;
         let (normal, tangential) = self.pair_law;
         let max_overlap = self.config.max_overlap;
         let too_deep = FirstBad::new();
-        self.pairs
-            .par_iter_mut()
-            .zip(nl.history.par_iter_mut())
-            .zip(nl.first.par_iter().zip(nl.partner.par_iter()))
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(q, ((out, hist), (&i, &j)))| {
-                *out = pair_kernel(
+        pairs::accumulate(
+            &self.blocks,
+            &mut self.neighbours,
+            &mut self.acc,
+            |i, j, q, hist| {
+                pair_kernel(
                     p,
-                    (i as usize, j as usize),
+                    (i, j),
                     hist,
                     (normal, tangential),
                     (slip_dt, predict, slip_dt * max_speed),
                     (max_overlap, &too_deep, q),
-                );
-            });
+                )
+            },
+        );
         if let Some(q) = too_deep.get() {
             let i = self.neighbours.first[q] as usize;
             let j = self.neighbours.partner[q] as usize;
@@ -643,11 +553,15 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
 
     fn gather(&mut self, slip_dt: f64, predict: f64, kick: f64) -> Result<(), Divergence> {
         let cfg = &self.config;
-        let face_laws = self.wall_law;
-        let nl = &self.neighbours;
-        let pairs = &self.pairs;
+        let walls = Walls::new(
+            (cfg.domain_min, cfg.domain_max),
+            cfg.walls,
+            cfg.max_overlap,
+            &self.wall_law,
+        );
         let bad = FirstBad::new();
         let too_deep = FirstBad::new();
+        let has_external = self.has_external;
         let p = &mut self.particles;
         let (pos, radius, mass, inv_mass, inv_inertia, external) = (
             &p.pos,
@@ -657,11 +571,6 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             &p.inv_inertia,
             &p.external,
         );
-        // Distance to the nearest wall is the smaller of these two, per axis; open faces sit at
-        // infinity.
-        let open = |f: usize| if cfg.walls[f] { 0.0 } else { f64::INFINITY };
-        let wall_lo = cfg.domain_min - DVec3::new(open(0), open(2), open(4));
-        let wall_hi = cfg.domain_max + DVec3::new(open(1), open(3), open(5));
         // Chunks keep the per-particle loop a plain indexed loop over slices.
         (
             p.force.par_chunks_mut(CHUNK),
@@ -671,101 +580,43 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             p.dissipated.par_chunks_mut(CHUNK),
             self.wall_history.par_chunks_mut(CHUNK),
             self.wall_touch.par_chunks_mut(CHUNK),
+            self.acc.par_chunks_mut(CHUNK),
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(c, (fs, ts, vs, ws, dss, wallss, touchs))| {
+            .for_each(|(c, (fs, ts, vs, ws, dss, wallss, touchs, accs))| {
                 for k in 0..fs.len() {
                     let i = c * CHUNK + k;
                     let (f, t, v, w) = (&mut fs[k], &mut ts[k], &mut vs[k], &mut ws[k]);
-                    let (diss, walls, touch) = (&mut dss[k], &mut wallss[k], &mut touchs[k]);
+                    let (diss, wall_springs, touch) = (&mut dss[k], &mut wallss[k], &mut touchs[k]);
                     let (x, r, m, im, ii) =
                         (&pos[i], radius[i], mass[i], inv_mass[i], inv_inertia[i]);
-                    let mut force = m * cfg.gravity + external[i];
-                    let mut arm_sum = DVec3::ZERO;
-                    let mut d = 0.0;
-                    for o in &pairs[nl.offsets[i] as usize..nl.offsets[i + 1] as usize] {
-                        force += o.force;
-                        arm_sum += o.arm;
-                        d += o.dissipated;
-                    }
-                    for &q in
-                        &nl.rev_pairs[nl.rev_offsets[i] as usize..nl.rev_offsets[i + 1] as usize]
-                    {
-                        let o = &pairs[q as usize];
-                        force -= o.force;
-                        // The second particle's lever is r_j along −n under −F_t: r_j (n × F_t).
-                        arm_sum += o.arm;
-                        d += o.dissipated;
-                    }
-                    let mut torque = r * arm_sum;
-                    let mut dw = 0.0;
-                    let vp = *v + predict * im * *f;
-                    let wp = *w + predict * ii * *t;
-                    let mut loaded = *touch;
-                    // Most particles are far from every wall and hold no wall spring: the
-                    // face loop below would skip every face (a margin above round-off keeps
-                    // the shortcut exact).
-                    let gap = (*x - wall_lo).min(wall_hi - *x).min_element();
-                    let reach = r + 0.5 * slip_dt * vp.abs().max_element();
-                    let faces = if loaded == 0 && gap > reach * (1.0 + 1e-9) {
-                        &mut walls[..0]
-                    } else {
-                        &mut walls[..]
+                    let pair = std::mem::take(&mut accs[k]);
+                    let body = Body {
+                        x: *x,
+                        r,
+                        m,
+                        v: *v,
+                        w: *w,
+                        vp: *v + predict * im * *f,
+                        wp: *w + predict * ii * *t,
                     };
-                    for (face, hist) in faces.iter_mut().enumerate() {
-                        if !cfg.walls[face] {
-                            continue;
-                        }
-                        let (a, is_max) = (face / 2, face % 2 == 1);
-                        let sign = if is_max { 1.0 } else { -1.0 };
-                        let gap = if is_max {
-                            cfg.domain_max[a] - x[a]
-                        } else {
-                            x[a] - cfg.domain_min[a]
-                        };
-                        let overlap = r - gap;
-                        let closing = sign * vp[a];
-                        let bit = 1u8 << face;
-                        if overlap <= 0.0 {
-                            if loaded & bit != 0 {
-                                dw += face_laws[face].1.elastic_energy(*hist);
-                                *hist = DVec3::ZERO;
-                                loaded &= !bit;
-                            }
-                            // Farther than half a step of approach: nothing at all.
-                            if overlap + 0.5 * slip_dt * closing.abs() <= 0.0 {
-                                continue;
-                            }
-                        }
-                        let (wall_n, wall_t) = face_laws[face];
-                        let mut n = DVec3::ZERO;
-                        n[a] = sign;
-                        let weight = dashpot_weight(overlap, closing, slip_dt);
-                        let nr = wall_n.respond(overlap, closing, m, weight);
-                        dw += nr.power * slip_dt;
-                        if overlap <= 0.0 {
-                            force -= nr.force * n;
-                            continue;
-                        }
-                        if overlap > max_overlap_wall(cfg, r) {
-                            too_deep.flag(i);
-                        }
-                        let rel_h = *v + r * w.cross(n);
-                        let rel_p = vp + r * wp.cross(n);
-                        let slip_h = rel_h - n * rel_h.dot(n);
-                        let slip_p = rel_p - n * closing;
-                        let tr =
-                            wall_t.respond(hist, slip_h * slip_dt, slip_p, nr.force, m, slip_dt);
-                        if *hist != DVec3::ZERO {
-                            loaded |= bit;
-                        }
-                        force += -nr.force * n + tr.force;
-                        torque += r * n.cross(tr.force);
-                        dw += tr.dissipated;
+                    // A DEM-only run reads no external forces (all zero, so the sum is the same).
+                    let outer = if has_external {
+                        m * cfg.gravity + external[i]
+                    } else {
+                        m * cfg.gravity
+                    };
+                    let mut sums = WallSums {
+                        force: outer + pair.force,
+                        torque: r * pair.arm,
+                        dissipated: 0.0,
+                    };
+                    if walls.touch(&body, wall_springs, touch, slip_dt, &mut sums) {
+                        too_deep.flag(i);
                     }
-                    *touch = loaded;
-                    *diss += 0.5 * d + dw;
+                    let (force, torque) = (sums.force, sums.torque);
+                    *diss += 0.5 * pair.dissipated + sums.dissipated;
                     *f = force;
                     *t = torque;
                     *v += kick * im * force;
@@ -799,89 +650,6 @@ fn top_two(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     let first = big(a[0], b[0]);
     let second = big(small(a[0], b[0]), big(a[1], b[1]));
     [first, second]
-}
-
-/// Forces of one particle pair (paper eqs. 8–13), i < j, n from i to j.
-///
-/// The slip increment uses the half-step velocities, which are exactly the motion of this step;
-/// the dashpots use the velocities predicted to the end of the step.
-#[inline(always)]
-fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
-    p: &Particles,
-    (i, j): (usize, usize),
-    hist: &mut DVec3,
-    (normal, tangential): (N, T),
-    (slip_dt, predict, approach): (f64, f64, f64),
-    (max_overlap, too_deep, q): (f64, &FirstBad, usize),
-) -> PairOut {
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    let d = p.pos[j] - p.pos[i];
-    let dist2 = d.length_squared();
-    let reach = ri + rj;
-    // Farther than any approach within half a step: no force, and only a spring to release.
-    let far = reach + approach;
-    if dist2 >= far * far {
-        let mut out = PairOut::default();
-        if *hist != DVec3::ZERO {
-            out.dissipated = tangential.elastic_energy(*hist);
-            *hist = DVec3::ZERO;
-        }
-        return out;
-    }
-    let vi = p.vel[i] + predict * p.inv_mass[i] * p.force[i];
-    let vj = p.vel[j] + predict * p.inv_mass[j] * p.force[j];
-    let mut out = PairOut::default();
-    if dist2 >= reach * reach {
-        // Apart: a spring left over from the contact is released as dissipation.
-        if *hist != DVec3::ZERO {
-            out.dissipated = tangential.elastic_energy(*hist);
-            *hist = DVec3::ZERO;
-        }
-        // Within half a step of touching, the dashpot acts for part of the step:
-        // dist < reach + h with h = ½Δt|v_i − v_j|, tested without a square root.
-        let h2 = 0.25 * slip_dt * slip_dt * (vi - vj).length_squared();
-        let lhs = dist2 - reach * reach - h2;
-        if lhs >= 0.0 && lhs * lhs >= 4.0 * reach * reach * h2 {
-            return out;
-        }
-    }
-    let dist = dist2.sqrt();
-    let n = d / dist;
-    let overlap = reach - dist;
-    let m_eff = reduced_mass(p.mass[i], p.mass[j]);
-    let closing = (vi - vj).dot(n);
-    let weight = dashpot_weight(overlap, closing, slip_dt);
-    let nr = normal.respond(overlap, closing, m_eff, weight);
-    out.force = -nr.force * n;
-    out.dissipated += nr.power * slip_dt;
-    if overlap <= 0.0 {
-        return out;
-    }
-    if overlap > max_overlap * 2.0 * ri.min(rj) {
-        too_deep.flag(q);
-    }
-    let rel = |vi: DVec3, vj: DVec3, wi: DVec3, wj: DVec3| vi - vj + (ri * wi + rj * wj).cross(n);
-    let rel_h = rel(p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
-    let rel_p = rel(
-        vi,
-        vj,
-        p.omega[i] + predict * p.inv_inertia[i] * p.torque[i],
-        p.omega[j] + predict * p.inv_inertia[j] * p.torque[j],
-    );
-    *hist = rotate_into_plane(*hist, n);
-    let slip_h = rel_h - n * rel_h.dot(n);
-    let slip_p = rel_p - n * closing;
-    let tr = tangential.respond(hist, slip_h * slip_dt, slip_p, nr.force, m_eff, slip_dt);
-    out.force += tr.force;
-    out.arm = n.cross(tr.force);
-    out.dissipated += tr.dissipated;
-    out
-}
-
-/// Deepest wall overlap allowed for a particle of radius `r`.
-#[inline(always)]
-fn max_overlap_wall(cfg: &Config, r: f64) -> f64 {
-    cfg.max_overlap * 2.0 * r
 }
 
 impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
@@ -970,7 +738,8 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             pair_law: _,
             wall_law: _,
             neighbours,
-            pairs: _,
+            acc: _,
+            blocks: _,
             wall_history,
             wall_touch,
             time,
@@ -999,56 +768,6 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
             added_mass: *added_mass,
             has_external: *has_external,
             lost: *lost,
-        }
-    }
-
-    /// Inserts particles at the end of the slots, booking the energy they bring in (kinetic,
-    /// potential, and the springs of any contact they start in) and their mass. Their force until
-    /// the next evaluation is gravity (they should not overlap anything) and their external force
-    /// is zero until the next [`System::set_external_forces`]. The neighbour list is rebuilt at
-    /// once, without re-sorting, so that the new particles keep their slots until the next step.
-    pub fn add_particles(&mut self, new: impl IntoIterator<Item = NewParticle>) {
-        let first = self.particles.len();
-        let g = self.config.gravity;
-        for p in new {
-            self.particles.push(p);
-            let (m, x, v, w, ii) = {
-                let q = &self.particles;
-                let i = q.len() - 1;
-                (q.mass[i], q.pos[i], q.vel[i], q.omega[i], q.inv_inertia[i])
-            };
-            *self.particles.force.last_mut().expect("just pushed") = m * g;
-            self.wall_history.push([DVec3::ZERO; FACES]);
-            self.wall_touch.push(0);
-            self.added_mass += m;
-            self.added_energy +=
-                0.5 * m * v.length_squared() + 0.5 * w.length_squared() / ii - m * g.dot(x);
-        }
-        let n = self.particles.len();
-        if n == first {
-            return;
-        }
-        self.bin();
-        self.neighbours
-            .build(&self.particles.pos, &self.particles.radius, None);
-        self.pairs
-            .resize(self.neighbours.pairs(), PairOut::default());
-        // Springs the new particles start in: their own rows, and the rows of old particles
-        // that list them (each pair once).
-        let nl = &self.neighbours;
-        for j in first..n {
-            let own = nl.offsets[j] as usize..nl.offsets[j + 1] as usize;
-            let rev = nl.rev_pairs[nl.rev_offsets[j] as usize..nl.rev_offsets[j + 1] as usize]
-                .iter()
-                .map(|&q| q as usize)
-                .filter(|&q| (nl.first[q] as usize) < first);
-            for q in own.chain(rev) {
-                let (a, b) = (nl.first[q] as usize, nl.partner[q] as usize);
-                self.added_energy += self.pair_elastic(a, b, nl.history[q]);
-            }
-            for f in 0..FACES {
-                self.added_energy += self.wall_elastic(j, f);
-            }
         }
     }
 }
