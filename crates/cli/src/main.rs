@@ -47,7 +47,8 @@ enum Command {
         /// Off a terminal, seconds of wall time between two log lines (0: none).
         #[arg(long, default_value_t = progress::DEFAULT_LOG_INTERVAL)]
         log_interval: f64,
-        /// Overwrite a run already in the output directory.
+        /// Overwrite a run in the output directory that did not finish (a finished one is
+        /// replaced without it).
         #[arg(long)]
         force: bool,
     },
@@ -209,9 +210,19 @@ const RUN_OUTPUTS: [&str; 8] = [
     "report.html",
 ];
 
-/// A directory that holds a run is refused (exit 2) unless `force`, which removes that run's
-/// files first, so that no stale snapshot or analysis outlives it.
-fn clear_run_dir(dir: &Path, force: bool) -> Result<(), ExitCode> {
+/// Whether the run in `dir` finished: its summary says so.
+fn completed(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|s| s["status"] == "completed")
+}
+
+/// Makes room for a run in `dir`, removing an earlier run's files first, so that no stale
+/// snapshot or analysis outlives it. A finished run is replaced, as a rerun after an edit
+/// expects; one that stopped short (interrupted, crashed, diverged), which `resume` may still
+/// want, is refused (exit 2) unless `force`.
+fn clear_run_dir(dir: &Path, force: bool, quiet: bool) -> Result<(), ExitCode> {
     let held: Vec<&str> = RUN_OUTPUTS[..4]
         .iter()
         .copied()
@@ -220,15 +231,18 @@ fn clear_run_dir(dir: &Path, force: bool) -> Result<(), ExitCode> {
     if held.is_empty() {
         return Ok(());
     }
-    if !force {
+    if !force && !completed(dir) {
         eprintln!(
-            "error: {} holds a run ({}); continue it with `raceway resume {}`, or give --force \
-             to overwrite it",
+            "error: {} holds a run that did not finish ({}); continue it with `raceway resume \
+             {}`, or give --force to overwrite it",
             dir.display(),
             held.join(", "),
             dir.display()
         );
         return Err(ExitCode::from(2));
+    }
+    if !quiet {
+        eprintln!("replacing the run in {}", dir.display());
     }
     for f in RUN_OUTPUTS {
         let p = dir.join(f);
@@ -511,7 +525,7 @@ fn run_command(path: &Path, out: Option<PathBuf>, sets: &[String], opts: RunOpts
         Err(code) => return code,
     };
     let out = out.unwrap_or_else(|| Path::new("runs").join(&sc.name));
-    if let Err(code) = clear_run_dir(&out, force) {
+    if let Err(code) = clear_run_dir(&out, force, quiet) {
         return code;
     }
     let mut reporter = Reporter::new(quiet, log_interval);

@@ -1,12 +1,14 @@
 //! The `raceway` binary against the contract: exit codes, messages, outputs.
 
 use std::fs;
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
 
-use common::{is_sweep, python_with_vtk, raceway, root, scratch};
+use common::{
+    is_sweep, python_with_vtk, raceway, read_series, read_summary, root, scratch, write_scenario,
+    GAS_COLUMN, GAS_COLUMN_START,
+};
 
 /// Every bad scenario exits 2 with one message naming the file and the expected problem, and
 /// leaves no output directory behind.
@@ -100,14 +102,6 @@ track = [1]
 track_interval = 5e-4
 snapshot_interval = 5e-3
 "#;
-
-fn write_scenario(name: &str, text: &str) -> PathBuf {
-    let dir = scratch(name);
-    fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{name}.toml"));
-    fs::write(&path, text).unwrap();
-    path
-}
 
 #[test]
 fn run_writes_the_contract_outputs() {
@@ -474,99 +468,6 @@ fn small_gas_cells_warn() {
     assert!(stderr.contains("fluctuates strongly"), "{stderr}");
 }
 
-/// A fluidised column blown from z- at 1.5 m/s after 10 ms (ramped over 10 ms), the gas leaving at
-/// z+, with two probes whose file order is not their alphabetical order. Short enough for a test:
-/// 50 ms, about a second.
-const GAS_COLUMN: &str = r#"
-[run]
-end_time = 0.05
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.05, 0.05, 0.2]
-[particles]
-diameter = 0.003
-density = 2500.0
-[[particles.fill]]
-min = [0.0, 0.0, 0.0]
-max = [0.05, 0.05, 0.03]
-count = 600
-[contact.particle]
-stiffness = 1.0e4
-restitution = 0.9
-friction = 0.3
-[contact.wall]
-stiffness = 1.0e4
-restitution = 0.9
-friction = 0.3
-[output]
-series_interval = 1e-3
-snapshot_interval = 1e-2
-[gas]
-density = 1.205
-viscosity = 1.81e-5
-cells = [5, 5, 20]
-[[gas.inlet]]
-face = "z-"
-velocity = 1.5
-start = 0.01
-ramp = 0.01
-[[gas.outlet]]
-face = "z+"
-[[probe]]
-name = "bottom"
-position = [0.025, 0.025, 0.0]
-[[probe]]
-name = "bed_top"
-position = [0.025, 0.025, 0.03]
-"#;
-
-/// When the inlet of [`GAS_COLUMN`] starts, s.
-const GAS_COLUMN_START: f64 = 0.01;
-
-/// A run directory's `summary.json`.
-fn read_summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-/// `raceway resume DIR --end-time END`, which must succeed.
-fn resume_to(dir: &Path, end: &str) {
-    let resumed = raceway(&[
-        "resume",
-        dir.to_str().unwrap(),
-        "--end-time",
-        end,
-        "--quiet",
-    ]);
-    assert!(
-        resumed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&resumed.stderr)
-    );
-}
-
-/// `series.csv` as its header and rows of numbers (every field must parse).
-fn read_series(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| {
-            let row: Vec<f64> = l
-                .split(',')
-                .map(|v| v.parse().unwrap_or_else(|_| panic!("`{v}` in `{l}`")))
-                .collect();
-            assert_eq!(row.len(), header.len(), "{l}");
-            row
-        })
-        .collect();
-    (header, rows)
-}
-
 /// The values after `file key` in `read_vtk.py`'s output (the line `file key v1 v2 ...`).
 fn vtk_fact<'a>(stdout: &'a str, file: &str, key: &str) -> Vec<&'a str> {
     let prefix = format!("{file} {key} ");
@@ -705,217 +606,6 @@ fn gas_run_writes_the_gas_outputs() {
     assert_eq!((k, velocity.len()), (3, 3 * cells));
     assert!(velocity.iter().all(|u| u.is_finite()));
     assert_eq!(vtk_fact(&stdout, "gas.pvd", "files"), expected);
-}
-
-/// [`GAS_COLUMN`] with a tracked particle and checkpoints every 20 ms.
-fn checkpointed_column() -> String {
-    GAS_COLUMN.replace(
-        "snapshot_interval = 1e-2",
-        "snapshot_interval = 1e-2\ncheckpoint_interval = 0.02\ntrack = [5]\ntrack_interval = 2e-3",
-    )
-}
-
-/// A run stopped half-way and resumed writes the same files, row for row and byte for byte, as
-/// one never stopped; rows written after the checkpoint (a crash) are dropped on resume. Two gas
-/// steps per exchange, so that the exchange interval's state is carried too.
-#[test]
-fn resume_continues_row_for_row() {
-    let text =
-        checkpointed_column().replace("cells = [5, 5, 20]", "cells = [5, 5, 20]\nsubsteps = 2");
-    let path = write_scenario("resume", &text);
-    let whole = scratch("resume-whole");
-    let split = scratch("resume-split");
-    let p = path.to_str().unwrap();
-    assert!(
-        raceway(&["run", p, "--out", whole.to_str().unwrap(), "--quiet"])
-            .status
-            .success()
-    );
-    let first = raceway(&[
-        "run",
-        p,
-        "--out",
-        split.to_str().unwrap(),
-        "--quiet",
-        "--set",
-        "run.end_time=0.025",
-    ]);
-    assert!(first.status.success());
-    assert!(split.join("checkpoint.bin").is_file());
-    // As if the run had gone on writing after its last checkpoint and then crashed.
-    let mut series = fs::read_to_string(split.join("series.csv")).unwrap();
-    series.push_str("0.026,1,2,3\n");
-    fs::write(split.join("series.csv"), series).unwrap();
-    resume_to(&split, "0.05");
-    for file in [
-        "series.csv",
-        "tracks.csv",
-        "snapshots/particles.pvd",
-        "snapshots/gas.pvd",
-        "snapshots/particles_000005.vtp",
-        "snapshots/gas_000005.vtr",
-    ] {
-        assert!(
-            fs::read(whole.join(file)).unwrap() == fs::read(split.join(file)).unwrap(),
-            "{file} differs after resume"
-        );
-    }
-    let summary = read_summary(&split);
-    assert_eq!(summary["status"], "completed");
-}
-
-/// A missing, foreign, other-format or other-version checkpoint is bad input: exit 2, one line
-/// saying which.
-#[test]
-fn resume_rejects_bad_checkpoints() {
-    let path = write_scenario("resume-bad", &checkpointed_column());
-    let dir = scratch("resume-bad-run");
-    let d = dir.to_str().unwrap();
-    let expect = |what: &str| {
-        let out = raceway(&["resume", d, "--quiet"]);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{err}");
-        assert!(err.contains(what), "expected {what:?} in {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-    };
-    fs::create_dir_all(&dir).unwrap();
-    expect("checkpoint.bin");
-    assert!(
-        raceway(&["run", path.to_str().unwrap(), "--out", d, "--quiet"])
-            .status
-            .success()
-    );
-    let good = fs::read(dir.join("checkpoint.bin")).unwrap();
-    expect("not after the checkpoint");
-    fs::write(dir.join("checkpoint.bin"), b"not a checkpoint at all").unwrap();
-    expect("not a raceway checkpoint");
-    let mut other_format = good.clone();
-    other_format[8] = other_format[8].wrapping_add(1);
-    fs::write(dir.join("checkpoint.bin"), &other_format).unwrap();
-    expect("checkpoint format");
-    // After the magic, format, length and CRC-32 (24 bytes) the body starts with the writer's
-    // version string (length, then bytes).
-    let version = env!("CARGO_PKG_VERSION").as_bytes();
-    assert_eq!(&good[25..25 + version.len()], version);
-    let with_body = |body: &[u8]| {
-        let mut f = good[..12].to_vec();
-        f.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        f.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
-        f.extend_from_slice(body);
-        f
-    };
-    let mut body = good[24..].to_vec();
-    body[1] = b'9';
-    fs::write(dir.join("checkpoint.bin"), with_body(&body)).unwrap();
-    expect("written by raceway 9");
-    // One byte flipped near the end, or in the particle data, fails the checksum.
-    for at in [good.len() - 3, good.len() / 2] {
-        let mut flipped = good.clone();
-        flipped[at] ^= 0x10;
-        fs::write(dir.join("checkpoint.bin"), &flipped).unwrap();
-        expect("checksum does not match");
-    }
-    let mut appended = good.clone();
-    appended.extend_from_slice(&[0u8; 1000]);
-    fs::write(dir.join("checkpoint.bin"), &appended).unwrap();
-    expect("cut short or added to");
-    let mut truncated = good.clone();
-    truncated.truncate(truncated.len() / 2);
-    fs::write(dir.join("checkpoint.bin"), &truncated).unwrap();
-    expect("cut short or added to");
-    fs::write(dir.join("checkpoint.bin"), &good).unwrap();
-    for t in ["nan", "inf"] {
-        let out = raceway(&["resume", d, "--quiet", "--end-time", t]);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "--end-time {t}: {err}");
-        assert!(err.contains("--end-time"), "{err}");
-    }
-}
-
-/// A run can start from another run's checkpoint (a prepared bed): the particles, their springs
-/// and the clock carry over, and the new scenario brings its own gas.
-#[test]
-fn prepared_bed_is_reused() {
-    let bed_text = checkpointed_column()
-        .replace("velocity = 1.5\n", "velocity = 0.0\n")
-        .replace("end_time = 0.05", "end_time = 0.02");
-    let bed = write_scenario("prepared-bed", &bed_text);
-    let bed_out = scratch("prepared-bed-run");
-    assert!(raceway(&[
-        "run",
-        bed.to_str().unwrap(),
-        "--out",
-        bed_out.to_str().unwrap(),
-        "--quiet"
-    ])
-    .status
-    .success());
-    let ck = bed_out.join("checkpoint.bin");
-    let blown = write_scenario("prepared-blown", &checkpointed_column());
-    let out = scratch("prepared-blown-run");
-    let set = format!("particles.from_checkpoint={}", ck.display());
-    // A Δt other than the bed's (t_c/50 ≈ 2.6e-6 s), so that the bed's steps and this run's
-    // differ in length.
-    let blow = |out: &Path, end: &str| {
-        let run = raceway(&[
-            "run",
-            blown.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--set",
-            &set,
-            "--set",
-            "run.dt=2e-6",
-            "--set",
-            end,
-        ]);
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
-    };
-    blow(&out, "run.end_time=0.05");
-    let (header, bed_rows) = read_series(&bed_out.join("series.csv"));
-    let (_, rows) = read_series(&out.join("series.csv"));
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let (last, first) = (bed_rows.last().unwrap(), &rows[0]);
-    // The new run starts where the bed stopped: same time, particles and stored spring energy.
-    for name in ["time", "particles", "elastic_energy", "kinetic_energy"] {
-        assert_eq!(last[col(name)], first[col(name)], "{name}");
-    }
-    assert!(first[col("elastic_energy")] > 0.0, "the bed is in contact");
-    assert!(rows.last().unwrap()[col("time")] > 0.049);
-    // The summary counts this run's own steps: 0.03 s at 2e-6 s, not the bed's as well.
-    let summary = read_summary(&out);
-    assert_eq!(summary["steps"], 15_000);
-    let gas = &summary["gas"];
-    let per_gas_step = gas["dem_steps_per_gas_step"].as_f64().unwrap();
-    let gas_steps = gas["gas_steps"].as_f64().unwrap();
-    assert!((per_gas_step * gas_steps - 15_000.0).abs() < 1e-6, "{gas}");
-    let bed_summary = read_summary(&bed_out);
-    let builds = summary["neighbour_builds"].as_u64().unwrap();
-    assert!(builds > 0 && builds < 15_000, "{builds}");
-    assert!(bed_summary["neighbour_builds"].as_u64().unwrap() > 0);
-    // Stopped and resumed, it ends on the same step as uninterrupted, and writes the same rows.
-    let split = scratch("prepared-blown-split");
-    blow(&split, "run.end_time=0.035");
-    resume_to(&split, "0.05");
-    assert!(
-        fs::read(out.join("series.csv")).unwrap() == fs::read(split.join("series.csv")).unwrap(),
-        "series.csv differs after resume"
-    );
-    // A checkpoint that is not there is bad input naming the key.
-    let missing = raceway(&[
-        "check",
-        blown.to_str().unwrap(),
-        "--set",
-        "particles.from_checkpoint=no/such/checkpoint.bin",
-    ]);
-    let err = String::from_utf8_lossy(&missing.stderr);
-    assert_eq!(missing.status.code(), Some(2));
-    assert!(err.contains("particles.from_checkpoint"), "{err}");
 }
 
 /// The time step resolves the contacts of the smallest particle a feed can add, not only of the

@@ -45,6 +45,116 @@ pub fn is_sweep(text: &str) -> bool {
         })
 }
 
+pub fn write_scenario(name: &str, text: &str) -> PathBuf {
+    let dir = scratch(name);
+    fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    fs::write(&path, text).unwrap();
+    path
+}
+
+/// A fluidised column blown from z- at 1.5 m/s after 10 ms (ramped over 10 ms), the gas leaving at
+/// z+, with two probes whose file order is not their alphabetical order. Short enough for a test:
+/// 50 ms, about a second.
+pub const GAS_COLUMN: &str = r#"
+[run]
+end_time = 0.05
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.05, 0.2]
+[particles]
+diameter = 0.003
+density = 2500.0
+[[particles.fill]]
+min = [0.0, 0.0, 0.0]
+max = [0.05, 0.05, 0.03]
+count = 600
+[contact.particle]
+stiffness = 1.0e4
+restitution = 0.9
+friction = 0.3
+[contact.wall]
+stiffness = 1.0e4
+restitution = 0.9
+friction = 0.3
+[output]
+series_interval = 1e-3
+snapshot_interval = 1e-2
+[gas]
+density = 1.205
+viscosity = 1.81e-5
+cells = [5, 5, 20]
+[[gas.inlet]]
+face = "z-"
+velocity = 1.5
+start = 0.01
+ramp = 0.01
+[[gas.outlet]]
+face = "z+"
+[[probe]]
+name = "bottom"
+position = [0.025, 0.025, 0.0]
+[[probe]]
+name = "bed_top"
+position = [0.025, 0.025, 0.03]
+"#;
+
+/// When the inlet of [`GAS_COLUMN`] starts, s.
+pub const GAS_COLUMN_START: f64 = 0.01;
+
+/// A run directory's `summary.json`.
+pub fn read_summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// `raceway resume DIR --end-time END`, which must succeed.
+pub fn resume_to(dir: &Path, end: &str) {
+    let resumed = raceway(&[
+        "resume",
+        dir.to_str().unwrap(),
+        "--end-time",
+        end,
+        "--quiet",
+    ]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+}
+
+/// `series.csv` as its header and rows of numbers (every field must parse).
+pub fn read_series(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|v| v.parse().unwrap_or_else(|_| panic!("`{v}` in `{l}`")))
+                .collect();
+            assert_eq!(row.len(), header.len(), "{l}");
+            row
+        })
+        .collect();
+    (header, rows)
+}
+
+/// [`GAS_COLUMN`] with a tracked particle and checkpoints every 20 ms.
+pub fn checkpointed_column() -> String {
+    GAS_COLUMN.replace(
+        "snapshot_interval = 1e-2",
+        "snapshot_interval = 1e-2\ncheckpoint_interval = 0.02\ntrack = [5]\ntrack_interval = 2e-3",
+    )
+}
+
 #[path = "../../../vtkxml/tests/support/python_vtk.rs"]
 mod python_vtk;
+#[allow(unused_imports)]
 pub use python_vtk::python_with_vtk;
