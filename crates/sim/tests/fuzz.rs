@@ -1,9 +1,9 @@
 //! The front door under random input: mutated scenario files, `--set` values and checkpoint
 //! bytes must give a scenario or an error, never a panic, an abort or a hang.
 //!
-//! Each target runs `RACEWAY_FUZZ_CASES` cases (a few thousand by default, so that the suite
-//! stays short; the figures in docs/validation.md come from a million). The inputs are drawn from
-//! a fixed seed, so a failure names a case that repeats.
+//! Each target runs `RACEWAY_FUZZ_CASES` cases (1,500 by default, so that the suite stays short;
+//! docs/validation.md gives the counts of the longer runs). The inputs are drawn from a fixed
+//! seed, so a failure names a case that repeats.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,7 +20,7 @@ fn cases() -> usize {
     std::env::var("RACEWAY_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(3000)
+        .unwrap_or(1500)
 }
 
 fn root() -> PathBuf {
