@@ -92,6 +92,48 @@ fn pair_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
     (rel_after / (2.0 * v0), duration, tc)
 }
 
+/// A 6 mm sphere against a 12 mm one (eight times its mass), both moving, head on: the rebound
+/// and the contact time are those of the reduced mass M = m_a m_b/(m_a + m_b) (t_c and e of
+/// the relative motion, DESIGN §2.1), and momentum is conserved to round-off. With the smaller
+/// mass in place of M (as the paper's eq. 11 writes m_i), t_c would be 6% longer.
+fn unequal_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
+    let cfg = config(e, 0.3, [false; 6]);
+    let (da, db) = (D, 2.0 * D);
+    let (va, vb) = (0.5, -0.1);
+    let xa = -0.5 * da - 0.5 * gap;
+    let xb = 0.5 * db + 0.5 * gap;
+    let body = |id, x: f64, v: f64, d: f64| dem::NewParticle {
+        diameter: d,
+        ..particle(
+            id,
+            DVec3::new(x, 0.0, 0.0),
+            DVec3::new(v, 0.0, 0.0),
+            DVec3::ZERO,
+        )
+    };
+    let mut sys: dem::System =
+        dem::System::new(cfg, [body(0, xa, va, da), body(1, xb, vb, db)]).unwrap();
+    let (ma, mb) = (sys.particles.mass[0], sys.particles.mass[1]);
+    assert!((mb / ma - 8.0).abs() < 1e-12);
+    let tc = LinearSpringDashpot::new(&params(1.6e4, e, 0.3)).contact_time(reduced_mass(ma, mb));
+    let p0 = ma * va + mb * vb;
+    let duration = contact_duration(&mut sys, tc / per_contact, tc, |s| {
+        s.particles.pos[0].distance(s.particles.pos[1]) - 0.5 * (da + db)
+    });
+    let v = &sys.particles.vel;
+    let p1 = ma * v[0].x + mb * v[1].x;
+    assert!(
+        (p1 - p0).abs() < 1e-12 * p0.abs(),
+        "momentum {p0} then {p1}"
+    );
+    let off_axis = |u: DVec3| u.y.abs() + u.z.abs();
+    assert!(
+        off_axis(v[0]) + off_axis(v[1]) == 0.0,
+        "head on stays head on"
+    );
+    ((v[1].x - v[0].x) / (va - vb), duration, tc)
+}
+
 /// Gaps before impact, chosen so that contact starts at different phases within a step.
 ///
 /// The dashpot force jumps to η v at contact onset and end, so without the weighting of
@@ -135,6 +177,11 @@ fn restitution_particle_wall() {
 #[test]
 fn restitution_particle_particle() {
     check_rebound(pair_impact);
+}
+
+#[test]
+fn restitution_of_unequal_spheres() {
+    check_rebound(unequal_impact);
 }
 
 /// Oblique impact on a wall in gross sliding (tan θ > 7μ(1+e)/2): rigid-body impulse theory
