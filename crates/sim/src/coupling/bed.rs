@@ -1,0 +1,98 @@
+//! The solid of fixed beds and the voidage of a settled bed, per cell.
+
+use super::footprint::{flat, sphere_volume, Footprint};
+use super::FixedBed;
+use dem::Particles;
+use gas::Grid;
+use glam::DVec3;
+
+/// Solid volume of the fixed beds in each cell, (1 − ε_fix) times the cell's overlap with each.
+pub(super) fn fixed_solid(grid: &Grid, beds: &[FixedBed]) -> Vec<f64> {
+    let n = grid.n;
+    let mut out = vec![0.0; grid.num_cells()];
+    for bed in beds {
+        // Overlap of cell m along axis a with the bed.
+        let overlap = |a: usize, m: usize| {
+            let lo = grid.min[a] + m as f64 * grid.dx[a];
+            ((lo + grid.dx[a]).min(bed.max[a]) - lo.max(bed.min[a])).max(0.0)
+        };
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    let v = overlap(0, i) * overlap(1, j) * overlap(2, k);
+                    out[flat(n, i, j, k)] += (1.0 - bed.voidage) * v;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The mean voidage of the initial bed, for `voidage = "initial"`: the mean ε = 1 − S/V_cell
+/// (the particles' solid volume by [`segment_fraction`](super::segment_fraction), unsmoothed and unclamped) over the gas
+/// cells lying wholly inside the particles' box `[lo, hi]` and wholly below the top of the
+/// highest particle. `None` if no cell qualifies (a bed less than a cell deep).
+pub fn initial_bed_voidage(grid: &Grid, p: &Particles, lo: DVec3, hi: DVec3) -> Option<f64> {
+    let n = grid.n;
+    let mut foot = Footprint::default();
+    foot.compute(grid, p);
+    let mut solid = vec![0.0; grid.num_cells()];
+    for i in 0..p.len() {
+        foot.for_each_cell(p, i, sphere_volume(p.radius[i]), |c, w| solid[c] += w);
+    }
+    let top = (0..p.len())
+        .map(|i| p.pos[i].z + p.radius[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = DVec3::new(hi.x, hi.y, hi.z.min(top));
+    // Small slack, so that a cell whose face is the box's face (to round-off) counts as inside.
+    let within = |a: usize, m: usize| {
+        let (c0, c1) = (
+            grid.min[a] + m as f64 * grid.dx[a],
+            grid.min[a] + (m + 1) as f64 * grid.dx[a],
+        );
+        let slack = 1e-9 * grid.dx[a];
+        c0 >= lo[a] - slack && c1 <= hi[a] + slack
+    };
+    let (mut sum, mut count) = (0.0, 0usize);
+    for k in (0..n[2]).filter(|&k| within(2, k)) {
+        for j in (0..n[1]).filter(|&j| within(1, j)) {
+            for i in (0..n[0]).filter(|&i| within(0, i)) {
+                sum += 1.0 - solid[flat(n, i, j, k)] / grid.cell_volume();
+                count += 1;
+            }
+        }
+    }
+    (count > 0).then(|| sum / count as f64)
+}
+
+/// Conservative smoothing of a cell field: passes of the (¼, ½, ¼) filter along each axis with
+/// more than one cell, each of variance Δx²/2, as many as give the standard deviation `sigma`;
+/// a wall reflects what would leave, so the sum is unchanged.
+pub(super) fn smooth(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) {
+    if sigma <= 0.0 {
+        return;
+    }
+    let mut line = Vec::new();
+    for a in 0..3 {
+        if n[a] < 2 {
+            continue;
+        }
+        let passes = (2.0 * sigma * sigma / (grid.dx[a] * grid.dx[a])).round() as usize;
+        let stride = [1, n[0], n[0] * n[1]][a];
+        for _ in 0..passes {
+            for start in 0..field.len() {
+                // Each line along a starts where the a-index is 0.
+                if !(start / stride).is_multiple_of(n[a]) {
+                    continue;
+                }
+                line.clear();
+                line.extend((0..n[a]).map(|m| field[start + m * stride]));
+                for m in 0..n[a] {
+                    let left = line[m.saturating_sub(1)];
+                    let right = line[(m + 1).min(n[a] - 1)];
+                    field[start + m * stride] = 0.25 * left + 0.5 * line[m] + 0.25 * right;
+                }
+            }
+        }
+    }
+}
