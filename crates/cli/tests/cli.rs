@@ -332,19 +332,11 @@ fn a_deleted_output_directory_stops_the_run_with_exit_1() {
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
     fs::remove_dir_all(&out).unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if std::time::Instant::now() > deadline {
-            child.kill().unwrap();
-            panic!("the run went on for two minutes after its directory was deleted");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    let (status, stderr) = common::finish_within(
+        &mut child,
+        std::time::Duration::from_secs(120),
+        "the run went on for two minutes after its directory was deleted",
+    );
     assert_eq!(status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("cannot write output: "), "{stderr}");
     assert!(stderr.contains(out.to_str().unwrap()), "{stderr}");

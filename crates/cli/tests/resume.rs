@@ -241,19 +241,11 @@ fn a_signal_stops_the_run_with_a_checkpoint_that_resumes() {
             .status()
             .unwrap();
         assert!(sent.success());
-        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        let status = loop {
-            if let Some(s) = child.try_wait().unwrap() {
-                break s;
-            }
-            if std::time::Instant::now() > deadline {
-                child.kill().unwrap();
-                panic!("SIG{signal}: the run went on for a minute");
-            }
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        };
-        let mut stderr = String::new();
-        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+        let (status, stderr) = common::finish_within(
+            &mut child,
+            std::time::Duration::from_secs(60),
+            &format!("SIG{signal}: the run went on for a minute"),
+        );
         assert_eq!(status.code(), Some(130), "SIG{signal}: {stderr}");
         assert!(stderr.contains("interrupted at t = "), "{stderr}");
         assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");

@@ -154,6 +154,29 @@ pub fn checkpointed_column() -> String {
     )
 }
 
+/// Waits for `child` to end within `limit`, killing it and failing with `what` otherwise;
+/// returns its status and what it wrote to its (piped) stderr.
+pub fn finish_within(
+    child: &mut std::process::Child,
+    limit: std::time::Duration,
+    what: &str,
+) -> (std::process::ExitStatus, String) {
+    let deadline = std::time::Instant::now() + limit;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("{what}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    (status, stderr)
+}
+
 #[path = "../../../vtkxml/tests/support/python_vtk.rs"]
 mod python_vtk;
 #[allow(unused_imports)]
