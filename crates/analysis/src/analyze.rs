@@ -3,6 +3,7 @@
 
 use crate::burden::{moving_mean, stoppages, Stoppages};
 use crate::error::AnalysisError;
+use crate::hysteresis::{hysteresis, Hysteresis};
 use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
 use crate::series::{resample, Series};
 use crate::signal::{
@@ -114,6 +115,9 @@ pub struct Analysis {
     pub run_efficiency_window: Option<[f64; 2]>,
     pub tuyere: Option<Tuyere>,
     pub thresholds: Thresholds,
+    /// The settled depth at each held blast, up and down, over the whole run; `null` unless a
+    /// tuyere follows a schedule.
+    pub hysteresis: Option<Hysteresis>,
 }
 
 /// A signal on the window's time base, with its long-term part (trend included, to overlay
@@ -138,6 +142,9 @@ pub struct Traces {
     /// Burden descent raw and smoothed, m/s; stoppages in absolute times.
     pub descent: Option<(Vec<f64>, Vec<f64>)>,
     pub stoppages: Vec<[f64; 2]>,
+    /// From the blast's start to the end of the run, where the series has a blast volume: blast
+    /// (Nm³/s) and raceway depth (m) at each row.
+    pub blast_path: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// The window, sampling and cutoff, once chosen.
@@ -203,6 +210,18 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             &split(&detrend(&kinetic.raw), frame.dt, frame.cutoff).long,
         )
     });
+    let scheduled = series
+        .column("blast_volume")
+        .zip(series.column("raceway_depth"));
+    // From the blast's first breath: before it, the depth reads the pour.
+    let blast_path = scheduled.map(|(b, d)| {
+        let on = b.iter().position(|&v| v > 0.0).unwrap_or(b.len());
+        (b[on..].to_vec(), d[on..].to_vec())
+    });
+    let looped = scheduled.and_then(|(b, d)| {
+        let h = series.column("raceway_height").unwrap_or(d);
+        hysteresis(series.time(), b, d, h)
+    });
     let analysis = Analysis {
         run: dir.display().to_string(),
         scenario: info.as_ref().and_then(|i| i.name.clone()),
@@ -225,6 +244,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         run_efficiency_window: info.as_ref().and_then(|i| i.efficiency_window),
         tuyere,
         thresholds: opts.thresholds,
+        hysteresis: looped,
     };
     let time = (0..frame.n)
         .map(|k| frame.t0 + k as f64 * frame.dt)
@@ -242,6 +262,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
                 .collect()
         }),
         descent: descent.zip(smoothed),
+        blast_path,
     };
     Ok((analysis, traces))
 }

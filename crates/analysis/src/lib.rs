@@ -8,6 +8,7 @@
 pub mod analyze;
 pub mod burden;
 pub mod error;
+pub mod hysteresis;
 pub mod outputs;
 pub mod particles;
 pub mod plots;

@@ -5,6 +5,7 @@
 //! bitmap and once onto an SVG document by `render`, so that both files show the same thing.
 
 pub(crate) mod colour;
+mod hysteresis;
 mod spectra;
 mod time;
 
@@ -29,13 +30,15 @@ pub struct Figure {
 }
 
 /// Draws the run's time-series and spectrum plots into `plots_dir`: `pressure-kinetic`,
-/// `spectra`, and `raceway` when the series has the raceway columns.
+/// `spectra`, `raceway` when the series has the raceway columns, and `hysteresis` when the blast
+/// follows a schedule with holds.
 pub fn draw_run(plots_dir: &Path, a: &Analysis, t: &Traces) -> Result<Vec<Figure>, AnalysisError> {
     let mut figures = vec![
         time::pressure_kinetic(plots_dir, a, t)?,
         spectra::spectra(plots_dir, a, t)?,
     ];
     figures.extend(time::raceway(plots_dir, a, t)?);
+    figures.extend(hysteresis::hysteresis(plots_dir, a, t)?);
     Ok(figures)
 }
 

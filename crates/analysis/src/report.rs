@@ -39,6 +39,7 @@ pub fn write_run(path: &Path, a: &Analysis, figures: &[Figure]) -> Result<(), An
         burden(a),
         energy(a)
     );
+    body.push_str(&schedule(a));
     let _ = write!(
         body,
         "<h2>Thresholds of the verdict</h2>\n{}",
@@ -206,6 +207,66 @@ fn raceway(a: &Analysis) -> String {
         ),
     ];
     format!("<div>\n<h3>Raceway</h3>\n{}</div>\n", pairs(&rows))
+}
+
+/// The holds of a scheduled blast, where the run has them: each held blast's settled depth on
+/// its leg, then the blasts held both ways.
+fn schedule(a: &Analysis) -> String {
+    let Some(h) = &a.hysteresis else {
+        return String::new();
+    };
+    let holds: Vec<Vec<String>> = h
+        .holds
+        .iter()
+        .map(|x| {
+            vec![
+                format!("{}–{}", num(x.from), num(x.to)),
+                num(x.blast_volume),
+                format!("{:?}", x.leg).to_lowercase(),
+                pm(x.depth_mean, x.depth_std, 1e3),
+                num(1e3 * x.height_mean),
+            ]
+        })
+        .collect();
+    let pairs: Vec<Vec<String>> = h
+        .pairs
+        .iter()
+        .map(|p| {
+            vec![
+                num(p.blast_volume),
+                num(1e3 * p.depth_up),
+                num(1e3 * p.depth_down),
+                num(1e3 * p.down_minus_up),
+            ]
+        })
+        .collect();
+    format!(
+        "<h2>Blast schedule</h2>\n<p>Each stretch of constant blast of at least {} s, with the \
+         raceway over its last {:.0}%, once it has settled.</p>\n{}{}",
+        num(h.min_hold),
+        100.0 * (1.0 - h.settle_fraction),
+        table(
+            "stats",
+            &[
+                "Held (s)",
+                "Blast (Nm³/s)",
+                "Leg",
+                "Depth (mm)",
+                "Height (mm)"
+            ],
+            &holds
+        ),
+        table(
+            "stats",
+            &[
+                "Blast (Nm³/s)",
+                "Depth up (mm)",
+                "Depth down (mm)",
+                "Down − up (mm)"
+            ],
+            &pairs
+        )
+    )
 }
 
 fn burden(a: &Analysis) -> String {

@@ -10,7 +10,7 @@ use gas::{BoxFace, FaceBc};
 use progress::Reporter;
 use sim::build::{prepare, Derived, Prepared};
 use sim::memory;
-use sim::run::{estimate_wall_time, resume, run, Outcome, RunError};
+use sim::run::{estimate_wall_time, resume, run, Outcome, ResumeOptions, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -58,6 +58,10 @@ enum Command {
         /// Run to this simulated time instead of the scenario's end_time, s.
         #[arg(long)]
         end_time: Option<f64>,
+        /// Continue a checkpoint written by another build of raceway. The run goes on, but not
+        /// bit for bit as it would have with the build that started it.
+        #[arg(long)]
+        other_build: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -138,12 +142,16 @@ fn main() -> ExitCode {
         Command::Resume {
             dir,
             end_time,
+            other_build,
             threads,
             quiet,
             log_interval,
         } => resume_command(
             &dir,
-            end_time,
+            ResumeOptions {
+                end_time,
+                other_build,
+            },
             RunOpts {
                 threads,
                 quiet,
@@ -534,7 +542,7 @@ fn run_command(path: &Path, out: Option<PathBuf>, sets: &[String], opts: RunOpts
     finish(result, &out, quiet)
 }
 
-fn resume_command(dir: &Path, end_time: Option<f64>, opts: RunOpts) -> ExitCode {
+fn resume_command(dir: &Path, options: ResumeOptions, opts: RunOpts) -> ExitCode {
     let RunOpts {
         threads,
         quiet,
@@ -546,7 +554,7 @@ fn resume_command(dir: &Path, end_time: Option<f64>, opts: RunOpts) -> ExitCode 
     }
     let mut reporter = Reporter::new(quiet, log_interval);
     let result =
-        on_pool(|| resume(dir, end_time, &mut |p| reporter.show(p), stop_flag()).map(|(_, o)| o));
+        on_pool(|| resume(dir, options, &mut |p| reporter.show(p), stop_flag()).map(|(_, o)| o));
     reporter.finish();
     finish(result, dir, quiet)
 }

@@ -53,7 +53,8 @@ fn bad_corpus_exits_2_without_output() {
     assert!(n >= 15);
 }
 
-/// Every shipped example and every good corpus file validates.
+/// Every shipped example and every good corpus file validates. The wall-time estimate, which
+/// steps each model for a while, is asked of the quick slot alone.
 #[test]
 fn shipped_scenarios_check() {
     for dir in ["examples", "tests/scenarios/good"] {
@@ -61,14 +62,26 @@ fn shipped_scenarios_check() {
             let path = entry.unwrap().path();
             let text = fs::read_to_string(&path).unwrap_or_default();
             if path.extension().is_some_and(|e| e == "toml") && !is_sweep(&text) {
-                let out = raceway(&["check", path.to_str().unwrap()]);
+                let estimate = path.ends_with("examples/quick-slot.toml");
+                let p = path.to_str().unwrap();
+                let out = if estimate {
+                    raceway(&["check", p])
+                } else {
+                    raceway(&["check", p, "--no-estimate"])
+                };
                 assert!(
                     out.status.success(),
                     "{}: {}",
                     path.display(),
                     String::from_utf8_lossy(&out.stderr)
                 );
-                assert!(String::from_utf8_lossy(&out.stdout).contains("time step"));
+                let stdout = String::from_utf8_lossy(&out.stdout);
+                assert!(stdout.contains("time step"));
+                assert_eq!(
+                    stdout.contains("wall time       about"),
+                    estimate,
+                    "{stdout}"
+                );
             }
         }
     }

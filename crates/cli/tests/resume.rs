@@ -60,8 +60,8 @@ fn resume_continues_row_for_row() {
     assert_eq!(summary["status"], "completed");
 }
 
-/// A missing, foreign, other-format or other-version checkpoint is bad input: exit 2, one line
-/// saying which.
+/// A missing, foreign, other-format, older or other-build checkpoint is bad input: exit 2, one
+/// line saying which.
 #[test]
 fn resume_rejects_bad_checkpoints() {
     let path = write_scenario("resume-bad", &checkpointed_column());
@@ -89,21 +89,28 @@ fn resume_rejects_bad_checkpoints() {
     other_format[8] = other_format[8].wrapping_add(1);
     fs::write(dir.join("checkpoint.bin"), &other_format).unwrap();
     expect("checkpoint format");
-    // After the magic, format, length and CRC-32 (24 bytes) the body starts with the writer's
-    // version string (length, then bytes).
-    let version = env!("CARGO_PKG_VERSION").as_bytes();
-    assert_eq!(&good[25..25 + version.len()], version);
-    let with_body = |body: &[u8]| {
-        let mut f = good[..12].to_vec();
-        f.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        f.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
-        f.extend_from_slice(body);
-        f
+    // An older format is named as such, with the way out.
+    let mut older = good.clone();
+    older[8..12].copy_from_slice(&10u32.to_le_bytes());
+    fs::write(dir.join("checkpoint.bin"), &older).unwrap();
+    expect("written by an older raceway");
+    // After the magic and format, the header holds the writer's build (length, then text).
+    let len = u16::from_le_bytes([good[12], good[13]]) as usize;
+    let build = String::from_utf8(good[14..14 + len].to_vec()).unwrap();
+    assert!(build.starts_with(env!("CARGO_PKG_VERSION")), "{build}");
+    let mut other = good.clone();
+    other[14 + len - 1] = if good[14 + len - 1] == b'0' {
+        b'1'
+    } else {
+        b'0'
     };
-    let mut body = good[24..].to_vec();
-    body[1] = b'9';
-    fs::write(dir.join("checkpoint.bin"), with_body(&body)).unwrap();
-    expect("written by raceway 9");
+    fs::write(dir.join("checkpoint.bin"), &other).unwrap();
+    expect("--other-build");
+    // Asked for, another build's checkpoint is read (and this one is already at its end).
+    let out = raceway(&["resume", d, "--quiet", "--other-build"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("not after the checkpoint"), "{err}");
     // One byte flipped near the end, or in the particle data, fails the checksum.
     for at in [good.len() - 3, good.len() / 2] {
         let mut flipped = good.clone();

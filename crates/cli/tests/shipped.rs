@@ -57,12 +57,14 @@ fn each_shipped_blast_runs_without_diverging() {
             .collect();
         args.push(out.to_str().unwrap().into());
         args.push("--quiet".into());
-        for set in [
-            "gas.inlet.0.start=0.0005",
-            "gas.inlet.0.ramp=0.0005",
-            "run.end_time=0.0025",
-        ] {
-            args.extend(["--set".into(), set.into()]);
+        // A scheduled blast gets the same start and ramp as a schedule of its own.
+        let blast: &[&str] = if text.contains("schedule = [") {
+            &["gas.inlet.0.schedule=[[0.0005, 0.0], [0.001, 3e-3]]"]
+        } else {
+            &["gas.inlet.0.start=0.0005", "gas.inlet.0.ramp=0.0005"]
+        };
+        for set in blast.iter().chain(&["run.end_time=0.0025"]) {
+            args.extend(["--set".into(), set.to_string()]);
         }
         if fill_count(&text).is_some_and(|n| n > MAX_FILL) {
             args.extend(["--set".into(), format!("particles.fill.0.count={MAX_FILL}")]);

@@ -15,7 +15,6 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use std::cell::Cell;
 
 /// Rows smaller than this are filled sequentially inside one rayon task.
 const ROWS_PER_TASK: usize = 512;
@@ -46,29 +45,6 @@ pub fn half_skin(h0: f64, moved: f64) -> f64 {
         h0
     } else {
         (h0 + LOOKAHEAD * moved).min(MAX_GROWTH * h0)
-    }
-}
-
-thread_local! {
-    /// Set while reading a list written before per-particle half-skins ([`without_half_skins`]).
-    static NO_HALF_SKINS: Cell<bool> = const { Cell::new(false) };
-}
-
-/// Runs `read`, a deserialisation of lists written before they carried half-skins (raceway
-/// checkpoint format 4). Their half-skins are then read as absent, and
-/// [`NeighbourList::restore_half_skins`] makes them uniform, as those lists were built.
-pub fn without_half_skins<R>(read: impl FnOnce() -> R) -> R {
-    NO_HALF_SKINS.with(|f| f.set(true));
-    let out = read();
-    NO_HALF_SKINS.with(|f| f.set(false));
-    out
-}
-
-fn read_half_skins<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    if NO_HALF_SKINS.with(Cell::get) {
-        Ok(Vec::new())
-    } else {
-        serde::Deserialize::deserialize(d)
     }
 }
 
@@ -213,7 +189,6 @@ pub struct NeighbourList {
     old_partner: Vec<u32>,
     old_history: Vec<DVec3>,
     /// Half-skin h_i of each particle at the last build ([`half_skin`]).
-    #[serde(deserialize_with = "read_half_skins")]
     half_skin: Vec<f64>,
     /// Scratch of the reverse index: the next free place per particle.
     #[serde(skip)]
@@ -334,13 +309,51 @@ impl NeighbourList {
         &self.half_skin
     }
 
-    /// After reading a list of `n` particles: one written without half-skins
-    /// ([`without_half_skins`]) was built with the uniform skin/2.
-    pub fn restore_half_skins(&mut self, n: usize) {
-        if self.half_skin.len() != n {
-            self.half_skin.clear();
-            self.half_skin.resize(n, 0.5 * self.skin);
+    /// Whether this list can belong to `n` particles: every index in range and every array as
+    /// long as its partners say. A state read from a file is checked before it is stepped, since a
+    /// length out of step would index out of bounds deep inside a pass.
+    pub fn check(&self, n: usize) -> Result<(), String> {
+        let pairs = self.partner.len();
+        let rows_ok = self.offsets.len() == n + 1
+            && self.offsets.first() == Some(&0)
+            && self.offsets.last().map(|&o| o as usize) == Some(pairs)
+            && self.offsets.windows(2).all(|w| w[0] <= w[1]);
+        if !rows_ok {
+            return Err(format!(
+                "neighbour rows ({} offsets) do not fit {n} particles and {pairs} pairs",
+                self.offsets.len()
+            ));
         }
+        if self.first.len() != pairs || self.history.len() != pairs {
+            return Err(format!(
+                "{pairs} pairs, but {} rows and {} springs",
+                self.first.len(),
+                self.history.len()
+            ));
+        }
+        let in_range = |v: &[u32], bound: usize| v.iter().all(|&k| (k as usize) < bound);
+        if !in_range(&self.partner, n) || !in_range(&self.first, n) {
+            return Err(format!("a pair names a particle beyond the {n} there are"));
+        }
+        let rev_ok = self.rev_offsets.len() == n + 1
+            && self.rev_pairs.len() == pairs
+            && self.rev_offsets.last().map(|&o| o as usize) == Some(pairs)
+            && self.rev_offsets.windows(2).all(|w| w[0] <= w[1])
+            && in_range(&self.rev_pairs, pairs);
+        if !rev_ok {
+            return Err("the reverse pair index does not match the pairs".into());
+        }
+        if self.pos_at_build.len() != n || self.half_skin.len() != n {
+            return Err(format!(
+                "{} build positions and {} half-skins for {n} particles",
+                self.pos_at_build.len(),
+                self.half_skin.len()
+            ));
+        }
+        if !(self.skin.is_finite() && self.skin > 0.0) {
+            return Err(format!("skin {} is not a positive length", self.skin));
+        }
+        Ok(())
     }
 
     /// Rebuilds the list for `pos`/`radius` (already binned in `self.grid`).
@@ -728,31 +741,6 @@ mod tests {
         }
         assert!(nl.half_skins()[0] > nl.half_skins()[22]);
         assert!(nl.half_skins()[22] > 0.5 * skin);
-    }
-
-    /// A list as written before it carried half-skins (its encoding without the last field) reads
-    /// back under [`without_half_skins`], and is restored with the uniform skin/2 it was built with.
-    #[test]
-    fn a_list_without_half_skins_reads_as_uniform() {
-        let pos: Vec<DVec3> = (0..20).map(|k| DVec3::splat(0.004 * k as f64)).collect();
-        let radius = vec![0.003; 20];
-        let mut nl = NeighbourList::new(6e-4);
-        nl.grid.bin(&pos, DVec3::ZERO, DVec3::splat(0.1), 0.0066);
-        nl.build(&pos, &radius, None);
-        let mut old = nl.clone();
-        old.half_skin.clear();
-        let mut bytes = postcard::to_stdvec(&old).unwrap();
-        // The empty vector, last of the fields, is one byte: its length.
-        assert_eq!(bytes.pop(), Some(0));
-        assert!(postcard::from_bytes::<NeighbourList>(&bytes).is_err());
-        let mut read: NeighbourList = without_half_skins(|| postcard::from_bytes(&bytes)).unwrap();
-        assert!(read.half_skins().is_empty());
-        read.restore_half_skins(20);
-        assert_eq!(read.half_skins(), nl.half_skins());
-        assert_eq!(read.partner, nl.partner);
-        // And the flag is cleared: the full encoding reads as before.
-        let full: NeighbourList = postcard::from_bytes(&postcard::to_stdvec(&nl).unwrap()).unwrap();
-        assert_eq!(full.half_skins(), nl.half_skins());
     }
 
     #[test]

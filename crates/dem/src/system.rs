@@ -13,6 +13,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 mod population;
+mod state;
+
+pub use state::SystemState;
 
 /// Particles per parallel task in per-particle loops.
 const CHUNK: usize = 512;
@@ -103,26 +106,6 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     lost: u64,
 }
 
-/// The evolving part of a [`System`] (see [`System::state`]); the configuration and the laws
-/// come from the scenario again.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct SystemState {
-    particles: Particles,
-    neighbours: NeighbourList,
-    wall_history: Vec<[DVec3; FACES]>,
-    wall_touch: Vec<u8>,
-    time: f64,
-    steps: u64,
-    removed_energy: f64,
-    removed_dissipated: f64,
-    removed_external_work: f64,
-    added_energy: f64,
-    removed_mass: f64,
-    added_mass: f64,
-    has_external: bool,
-    lost: u64,
-}
-
 /// Laws that can be built from material constants.
 pub trait FromParams {
     fn from_params(p: &ContactParams) -> Self;
@@ -190,23 +173,16 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
     }
 }
 
-impl SystemState {
-    /// The particles as they were.
-    pub fn particles(&self) -> &Particles {
-        &self.particles
-    }
-}
-
 impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
-    /// The model `config` in the state of a checkpoint ([`System::state`]).
+    /// The model `config` in the state of a checkpoint ([`System::state`]), which must pass
+    /// [`SystemState::check`].
     ///
     /// If `config.skin` differs from the skin the state's neighbour list was built with, the list
     /// is rebuilt with the new skin; the springs of every pair in contact carry over, since
     /// contacts lie within any skin.
     pub fn from_state(config: Config, state: SystemState) -> Self {
         let reskin = config.skin != state.neighbours.skin();
-        let mut neighbours = state.neighbours;
-        neighbours.restore_half_skins(state.particles.len());
+        let neighbours = state.neighbours;
         let mut sys = Self {
             pair_law: (
                 N::from_params(&config.particle_contact),

@@ -84,10 +84,7 @@ fn case(
             diameter,
             blast_volume: blast,
             temperature: 293.15,
-            ramp: Ramp {
-                start: 0.0,
-                duration: 0.05,
-            },
+            ramp: Ramp::linear(0.0, 0.05),
         });
     let params = SolaParams {
         parallel_min_cells,

@@ -92,31 +92,56 @@ impl FromStr for BoxFace {
     }
 }
 
-/// Start and linear ramp of an inlet: the inlet *velocity* is scaled by
-/// s(t) = clamp((t − start)/duration, 0, 1) (a step at `start` when `duration` is 0).
+/// The flow of an inlet against time, as the factor s(t) ∈ [0, 1] that scales its *velocity* at
+/// full flow: a start and a linear ramp, s(t) = clamp((t − start)/duration, 0, 1) (a step at
+/// `start` when `duration` is 0); or, where `schedule` is not empty, piecewise-linear through its
+/// points (t_k, s_k), held at s_0 before the first and at the last after it. Two points at one time
+/// make a step.
 ///
 /// Volume (and mass) flux scale as s, momentum flux as s².
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ramp {
     /// Time the flow starts, s.
     pub start: f64,
     /// Time to reach full flow, s.
     pub duration: f64,
-}
-
-impl Default for Ramp {
-    /// Full flow from t = 0.
-    fn default() -> Self {
-        Ramp {
-            start: 0.0,
-            duration: 0.0,
-        }
-    }
+    /// Points (time s, factor) in time order; when given, `start` and `duration` are not used.
+    pub schedule: Vec<[f64; 2]>,
 }
 
 impl Ramp {
+    /// Zero until `start`, then linear to full over `duration`.
+    pub fn linear(start: f64, duration: f64) -> Self {
+        Ramp {
+            start,
+            duration,
+            schedule: Vec::new(),
+        }
+    }
+
+    /// Piecewise-linear through `points` (time s, factor).
+    pub fn scheduled(points: Vec<[f64; 2]>) -> Self {
+        Ramp {
+            schedule: points,
+            ..Ramp::default()
+        }
+    }
+
     /// The velocity factor s(t) ∈ [0, 1].
     pub fn factor(&self, t: f64) -> f64 {
+        let pts = &self.schedule;
+        if let (Some(first), Some(last)) = (pts.first(), pts.last()) {
+            if t < first[0] {
+                return first[1];
+            }
+            // The last segment that starts at or before t: a step's later point wins at its time.
+            let k = pts.partition_point(|p| p[0] <= t);
+            if k == pts.len() {
+                return last[1];
+            }
+            let (a, b) = (pts[k - 1], pts[k]);
+            return a[1] + (b[1] - a[1]) * (t - a[0]) / (b[0] - a[0]);
+        }
         if t < self.start {
             0.0
         } else if t >= self.start + self.duration {
@@ -126,12 +151,57 @@ impl Ramp {
         }
     }
 
+    /// The first time the flow is on (s > 0), if ever.
+    pub fn first_on(&self) -> Option<f64> {
+        let pts = &self.schedule;
+        if pts.is_empty() {
+            return Some(self.start);
+        }
+        if pts[0][1] > 0.0 {
+            return Some(pts[0][0]);
+        }
+        // Off until the last zero point before the first that is on.
+        let on = pts.iter().position(|p| p[1] > 0.0)?;
+        Some(pts[on - 1][0])
+    }
+
+    /// The first time the flow reaches its largest factor: full flow, for a ramp.
+    pub fn first_full(&self) -> f64 {
+        let pts = &self.schedule;
+        if pts.is_empty() {
+            return self.start + self.duration;
+        }
+        let top = pts.iter().map(|p| p[1]).fold(0.0, f64::max);
+        pts.iter().find(|p| p[1] == top).map_or(0.0, |p| p[0])
+    }
+
     pub(crate) fn validate(&self) -> Result<(), String> {
         if !(self.start.is_finite() && self.duration.is_finite() && self.duration >= 0.0) {
             return Err(format!(
                 "start = {} and ramp = {} must be finite, ramp ≥ 0",
                 self.start, self.duration
             ));
+        }
+        for (k, p) in self.schedule.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && (0.0..=1.0).contains(&p[1])) {
+                return Err(format!(
+                    "schedule point {k} ({}, {}) must be finite with a factor in [0, 1]",
+                    p[0], p[1]
+                ));
+            }
+            if k > 0 && p[0] < self.schedule[k - 1][0] {
+                return Err(format!(
+                    "schedule point {k} at t = {} comes before the one ahead of it",
+                    p[0]
+                ));
+            }
+            if k > 1 && p[0] == self.schedule[k - 2][0] {
+                return Err(format!(
+                    "schedule points {} to {k} share t = {}: a step takes two points",
+                    k - 2,
+                    p[0]
+                ));
+            }
         }
         Ok(())
     }
@@ -259,23 +329,68 @@ mod tests {
 
     #[test]
     fn ramp_factor() {
-        let r = Ramp {
-            start: 0.4,
-            duration: 0.2,
-        };
+        let r = Ramp::linear(0.4, 0.2);
         assert_eq!(r.factor(0.0), 0.0);
         assert_eq!(r.factor(0.39), 0.0);
         assert!(close(r.factor(0.45), 0.25, 1e-12));
         assert!(close(r.factor(0.5), 0.5, 1e-12));
         assert!(close(r.factor(0.6), 1.0, 1e-15));
         assert_eq!(r.factor(7.0), 1.0);
-        let step = Ramp {
-            start: 0.5,
-            duration: 0.0,
-        };
+        let step = Ramp::linear(0.5, 0.0);
         assert_eq!(step.factor(0.4999), 0.0);
         assert_eq!(step.factor(0.5), 1.0);
         assert_eq!(Ramp::default().factor(0.0), 1.0);
+    }
+
+    /// A ramp up, a hold, a step down and a ramp back to nothing, by hand: s between points is
+    /// the straight line, held before the first and after the last; at a step the later point
+    /// holds from its time on.
+    #[test]
+    fn schedule_factor() {
+        let r = Ramp::scheduled(vec![
+            [0.5, 0.0],
+            [1.0, 1.0],
+            [2.0, 1.0],
+            [2.0, 0.6],
+            [3.0, 0.0],
+        ]);
+        assert_eq!(r.factor(0.0), 0.0);
+        assert_eq!(r.factor(0.5), 0.0);
+        assert!(close(r.factor(0.6), 0.2, 1e-12));
+        assert!(close(r.factor(0.875), 0.75, 1e-12));
+        assert_eq!(r.factor(1.5), 1.0);
+        assert_eq!(r.factor(1.999_999), 1.0);
+        assert_eq!(r.factor(2.0), 0.6);
+        assert!(close(r.factor(2.5), 0.3, 1e-12));
+        assert_eq!(r.factor(3.0), 0.0);
+        assert_eq!(r.factor(9.0), 0.0);
+        assert_eq!(r.first_on(), Some(0.5));
+        assert_eq!(r.first_full(), 1.0);
+        r.validate().unwrap();
+        // Held at the first point's factor before it; never on; a ramp's own times.
+        let late = Ramp::scheduled(vec![[1.0, 0.5], [2.0, 1.0]]);
+        assert_eq!(
+            (late.factor(0.2), late.first_on(), late.first_full()),
+            (0.5, Some(1.0), 2.0)
+        );
+        assert_eq!(Ramp::scheduled(vec![[1.0, 0.0]]).first_on(), None);
+        let ramp = Ramp::linear(0.4, 0.2);
+        assert_eq!(
+            (ramp.first_on(), ramp.first_full()),
+            (Some(0.4), 0.6000000000000001)
+        );
+        for (bad, why) in [
+            (vec![[1.0, 0.5], [0.5, 1.0]], "comes before"),
+            (
+                vec![[1.0, 0.5], [1.0, 1.0], [1.0, 0.2]],
+                "a step takes two points",
+            ),
+            (vec![[1.0, 1.5]], "in [0, 1]"),
+            (vec![[f64::NAN, 0.5]], "finite"),
+        ] {
+            let e = Ramp::scheduled(bad).validate().unwrap_err();
+            assert!(e.contains(why), "{e}");
+        }
     }
 
     #[test]

@@ -262,6 +262,16 @@ impl<L: Location> Field<L> {
         self.n
     }
 
+    /// Whether this field is laid out for `grid`, as [`Field::zeros`] would make it (a field read
+    /// back from a file may not be).
+    pub fn fits(&self, grid: &Grid) -> bool {
+        let want = Raw::new(grid.n, L::STAGGER, 0.0);
+        self.n == grid.n
+            && self.raw.dims == want.dims
+            && self.raw.st == want.st
+            && self.raw.data.len() == want.data.len()
+    }
+
     #[inline]
     fn padded(&self, i: usize, j: usize, k: usize) -> [usize; 3] {
         let s = self.shape();
@@ -367,6 +377,11 @@ pub struct FaceFields {
 }
 
 impl FaceFields {
+    /// Whether all three are laid out for `grid` ([`Field::fits`]).
+    pub fn fits(&self, grid: &Grid) -> bool {
+        self.x.fits(grid) && self.y.fits(grid) && self.z.fits(grid)
+    }
+
     /// All three fields zero.
     pub fn zeros(grid: &Grid) -> Self {
         Self::filled(grid, 0.0)

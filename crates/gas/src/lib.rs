@@ -196,4 +196,4 @@ pub use bc::{
 };
 pub use error::GasError;
 pub use grid::{Cell, CellField, FaceField, FaceFields, Field, Grid, Location, X, Y, Z};
-pub use solver::{with_sweep_dp_stored, GasProps, GasSolver, SolaParams, StepReport};
+pub use solver::{GasProps, GasSolver, SolaParams, StepReport};

@@ -42,39 +42,6 @@ struct TuyereSetup {
     front: [usize; 3],
 }
 
-thread_local! {
-    /// Set while reading a solver that stored the sweep's δp ([`with_sweep_dp_stored`]).
-    static SWEEP_DP_STORED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Runs `read`, a deserialisation of a solver written when the pressure sweep kept a δp field per
-/// cell for a separate pass over the w faces (raceway checkpoint formats up to 7). That field is
-/// read and dropped: the sweep now corrects the w faces as it goes.
-pub fn with_sweep_dp_stored<R>(read: impl FnOnce() -> R) -> R {
-    SWEEP_DP_STORED.with(|f| f.set(true));
-    let out = read();
-    SWEEP_DP_STORED.with(|f| f.set(false));
-    out
-}
-
-mod dropped_dp {
-    use crate::grid::CellField;
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(_: &(), s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_unit()
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<(), D::Error> {
-        if super::SWEEP_DP_STORED.with(std::cell::Cell::get) {
-            CellField::deserialize(d)?;
-        } else {
-            <()>::deserialize(d)?;
-        }
-        Ok(())
-    }
-}
-
 /// Scratch fields reused every step.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct Work {
@@ -94,10 +61,6 @@ struct Work {
     inv: CellField,
     /// (εⁿ⁺¹ − εⁿ)/Δt per cell.
     deps: CellField,
-    /// Nothing: a solver written when the sweep kept its δp per cell (raceway checkpoint formats
-    /// up to 7) is read past that field ([`with_sweep_dp_stored`]).
-    #[serde(with = "dropped_dp")]
-    dropped_dp: (),
     /// Per boundary face: the jet momentum or inflow of each face cell, and the tuyere's velocity
     /// corrections. Refilled where used, so not part of a checkpoint.
     #[serde(skip)]
@@ -256,7 +219,7 @@ impl GasSolver {
             tuyeres.push(TuyereSetup {
                 face: f,
                 flow,
-                ramp: t.ramp,
+                ramp: t.ramp.clone(),
                 open,
                 front,
             });
@@ -275,7 +238,6 @@ impl GasSolver {
             coef: zeros.clone(),
             inv: CellField::zeros(&grid),
             deps: CellField::zeros(&grid),
-            dropped_dp: (),
             face_values: Vec::new(),
             corrections: Vec::new(),
         };
@@ -350,6 +312,35 @@ impl GasSolver {
     /// The void fraction of the last step (1 before the first).
     pub fn void_fraction(&self) -> &CellField {
         &self.eps
+    }
+
+    /// Whether the fields fit the grid, and every tuyere's cells lie on it: a solver read back
+    /// from a file is checked before it steps, since a field of another size would index out of
+    /// bounds deep inside a sweep.
+    pub fn check(&self) -> Result<(), String> {
+        let g = &self.grid;
+        let w = &self.w;
+        let cells = [&self.p, &self.eps, &w.inv, &w.deps];
+        let faces = [&self.vel, &w.old, &w.flux, &w.efo, &w.efn, &w.coef];
+        if !cells.iter().all(|f| f.fits(g)) || !faces.iter().all(|f| f.fits(g)) {
+            return Err(format!("a gas field does not fit the {:?} cells", g.n));
+        }
+        let n = g.n;
+        for (f, v) in self.full_inflow.iter().enumerate() {
+            let (b, c) = other_axes(f / 2);
+            if v.len() != n[b] * n[c] {
+                return Err(format!("the inflow of box face {f} does not fit the grid"));
+            }
+        }
+        for t in &self.tuyeres {
+            let (b, c) = other_axes(t.face.index() / 2);
+            let on_grid = t.open.iter().all(|&(i, j, _)| i < n[b] && j < n[c])
+                && (0..3).all(|a| t.front[a] < n[a]);
+            if !on_grid {
+                return Err("a tuyere's cells lie off the grid".into());
+            }
+        }
+        Ok(())
     }
 
     /// Replaces pressure and velocity (e.g. from a checkpoint). Ghost values are rebuilt at the

@@ -30,10 +30,7 @@ fn cavity_flow(
         diameter: d,
         blast_volume: blast,
         temperature: 293.15,
-        ramp: Ramp {
-            start: 0.0,
-            duration: 0.005,
-        },
+        ramp: Ramp::linear(0.0, 0.005),
     };
     let u_g = tuyere.flow().velocity;
     let bcs = BoundaryConditions::walls()

@@ -235,16 +235,13 @@ fn continuity_with_changing_voidage() {
 #[test]
 fn inlet_ramp_scales_the_flow() {
     let grid = Grid::new([2, 1, 4], [0.0; 3], [0.2, 0.1, 0.4]).unwrap();
-    let ramp = Ramp {
-        start: 0.1,
-        duration: 0.2,
-    };
+    let ramp = Ramp::linear(0.1, 0.2);
     let bcs = BoundaryConditions::walls()
         .with_face(
             BoxFace::ZMin,
             FaceBc::Inlet {
                 velocity: 2.0,
-                ramp,
+                ramp: ramp.clone(),
             },
         )
         .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
@@ -260,6 +257,57 @@ fn inlet_ramp_scales_the_flow() {
         assert!((q - expected).abs() < 1e-15, "t = {t}: {q} vs {expected}");
         // Superficial velocity U·s: the interstitial inlet velocity is U·s/ε.
         assert!((s.w().get(0, 0, 0) - ramp.factor(t + dt) * 2.0 / 0.5).abs() < 1e-14);
+    }
+}
+
+/// A tuyere on a schedule up, down by a step and back to nothing: at every step the opening
+/// delivers s(t+Δt)·ρ_g·V_act with s the schedule's straight line by hand, and the outlet passes
+/// the same volume.
+#[test]
+fn tuyere_follows_its_schedule() {
+    let v_act = 1.33e-2 * 293.15 / 273.15;
+    let grid = Grid::new([10, 1, 12], [0.0; 3], [0.3, 0.03, 0.36]).unwrap();
+    let points = vec![
+        [0.0, 0.0],
+        [0.02, 1.0],
+        [0.04, 1.0],
+        [0.04, 0.5],
+        [0.06, 0.0],
+    ];
+    let by_hand = |t: f64| match t {
+        t if t < 0.02 => t / 0.02,
+        t if t < 0.04 => 1.0,
+        t if t < 0.06 => 0.5 * (0.06 - t) / 0.02,
+        _ => 0.0,
+    };
+    let bcs = BoundaryConditions::walls()
+        .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 })
+        .with_tuyere(Tuyere {
+            face: BoxFace::XMin,
+            center: [0.0, 0.015, 0.1],
+            diameter: 0.008,
+            blast_volume: 1.33e-2,
+            temperature: 293.15,
+            ramp: Ramp::scheduled(points),
+        });
+    let mut s = GasSolver::with_params(grid.clone(), AIR, bcs, tight()).unwrap();
+    let eps = CellField::filled(&grid, 1.0);
+    let zero = FaceFields::zeros(&grid);
+    let k = FaceFields::filled(&grid, 20.0);
+    let dt = 1e-3;
+    let volume = 0.3 * 0.03 * 0.36;
+    for step in 0..70 {
+        let t = step as f64 * dt;
+        let r = s.step(dt, t, &eps, &eps, &k, &zero).unwrap();
+        assert!(r.converged);
+        let q_in = -s.boundary_volume_flux(BoxFace::XMin);
+        let want = by_hand(t + dt) * v_act;
+        assert!(
+            (q_in - want).abs() <= 1e-12 * v_act,
+            "t = {t}: {q_in} vs {want}"
+        );
+        let q_out = s.boundary_volume_flux(BoxFace::ZMax);
+        assert!((q_out - q_in).abs() <= (r.threshold * volume).max(1e-12 * v_act));
     }
 }
 
@@ -279,10 +327,7 @@ fn tuyere_box(
             diameter,
             blast_volume: 1.33e-2,
             temperature: 293.15,
-            ramp: Ramp {
-                start: 0.0,
-                duration: 0.005,
-            },
+            ramp: Ramp::linear(0.0, 0.005),
         });
     GasSolver::with_params(grid, AIR, bcs, params).unwrap()
 }
@@ -507,10 +552,7 @@ fn impossible_continuity_is_reported() {
 #[test]
 fn courant_limit_sums_the_axes_of_each_cell() {
     let grid = Grid::new([2, 1, 2], [0.0; 3], [0.2, 0.2, 0.8]).unwrap();
-    let later = Ramp {
-        start: 1.0,
-        duration: 1.0,
-    };
+    let later = Ramp::linear(1.0, 1.0);
     let bcs = BoundaryConditions::walls()
         .with_face(
             BoxFace::ZMin,

@@ -288,7 +288,7 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
 
 /// One window of [`from_checkpoint`]; prints its table and returns coupled / DEM-only.
 fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
-    let ck = sim::checkpoint::read(path).unwrap_or_else(|e| panic!("{e}"));
+    let ck = sim::checkpoint::read(path, true).unwrap_or_else(|e| panic!("{e}"));
     let mut coupling = ck
         .coupling
         .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
@@ -391,7 +391,7 @@ fn gas_only(path: &std::path::Path, gas_steps: u64) {
         .and_then(|s| s.parse().ok())
         .unwrap_or(5)
         .max(1);
-    let ck = sim::checkpoint::read(path).unwrap_or_else(|e| panic!("{e}"));
+    let ck = sim::checkpoint::read(path, true).unwrap_or_else(|e| panic!("{e}"));
     let mut coupling = ck
         .coupling
         .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));

@@ -49,55 +49,13 @@ pub struct Derived {
     pub efficiency_margin: f64,
 }
 
-/// [`Derived`] as checkpoints before format 10 stored it, without the blast numbers.
-#[derive(Debug, Clone, serde::Deserialize)]
-pub struct DerivedBefore10 {
-    particles: usize,
-    contact_time: f64,
-    dt: f64,
-    dt_over_contact_time: f64,
-    steps: u64,
-    skin: f64,
-    solid_volume: f64,
-    total_mass: f64,
-    gas_cells: Option<[usize; 3]>,
-    gas_cell_size: Option<[f64; 3]>,
-    fixed_bed_voidage: Vec<f64>,
-}
-
-impl From<DerivedBefore10> for Derived {
-    fn from(d: DerivedBefore10) -> Derived {
-        Derived {
-            particles: d.particles,
-            contact_time: d.contact_time,
-            dt: d.dt,
-            dt_over_contact_time: d.dt_over_contact_time,
-            steps: d.steps,
-            skin: d.skin,
-            solid_volume: d.solid_volume,
-            total_mass: d.total_mass,
-            gas_cells: d.gas_cells,
-            gas_cell_size: d.gas_cell_size,
-            fixed_bed_voidage: d.fixed_bed_voidage,
-            tuyeres: Vec::new(),
-            full_blast: None,
-            efficiency_margin: 0.0,
-        }
-    }
-}
-
 /// The blast numbers of `sc`: each tuyere's, when all inlets are at full blast, and the margin
-/// after it (they are derived again on resume, so that older checkpoints get them too).
-pub fn blast_numbers(sc: &Scenario) -> (Vec<TuyereNumbers>, Option<f64>, f64) {
+/// after it.
+fn blast_numbers(sc: &Scenario) -> (Vec<TuyereNumbers>, Option<f64>, f64) {
     let tuyeres = sc
         .gas_setup()
         .map_or_else(Vec::new, |g| tuyere_numbers(sc, &g));
-    let full_blast = sc.gas.as_ref().map(|gas| {
-        gas.inlet
-            .iter()
-            .map(|i| i.start + i.ramp)
-            .fold(0.0, f64::max)
-    });
+    let full_blast = sc.full_blast();
     let margin = sc
         .output
         .efficiency_margin
@@ -156,7 +114,7 @@ fn tuyere_numbers(sc: &Scenario, g: &crate::scenario::GasSetup) -> Vec<TuyereNum
                 raceway_factor_drag: rf(flow.velocity, g.drag_diameter),
                 dem_diameter: sc.particles.diameter,
                 drag_diameter: g.drag_diameter,
-                full_blast: t.ramp.start + t.ramp.duration,
+                full_blast: t.ramp.first_full(),
             }
         })
         .collect()

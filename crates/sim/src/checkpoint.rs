@@ -1,67 +1,63 @@
-//! Checkpoints: everything a run needs to continue bit for bit, in one versioned file.
+//! Persistence: checkpoints, and the one place that knows their file format.
 //!
-//! The file is `MAGIC`, the format version (u32, little-endian), the body's length (u64) and its
-//! CRC-32 (u32), then a postcard body: the version of the binary that wrote it, the scenario text (overrides applied), the DEM state with
-//! its contact springs, the coupling with the gas solver, and the run loop's own state (schedules,
-//! file positions, sources, recorders). It is written to a temporary name and renamed, so a stop
-//! while writing leaves the previous checkpoint intact; the length and checksum refuse a file
-//! damaged or changed after it was written, which the decoder alone could read as valid nonsense.
+//! A checkpoint is `MAGIC`, the format (u32, little-endian), the identity of the build that wrote
+//! it (u16 length, then UTF-8: [`build`]), the body's length (u64) and its CRC-32 (u32), then a
+//! postcard body: the scenario text (overrides applied) and its file, the DEM state with its contact
+//! springs, the coupling with the gas solver, and the run loop's own state (schedules, file
+//! positions, sources, recorders). It is written to a temporary name and renamed, so a stop while
+//! writing leaves the previous checkpoint intact; the length and checksum refuse a file damaged or
+//! changed after it was written, which the decoder alone could read as valid nonsense.
+//!
+//! The policy:
+//! - A run resumes only from a checkpoint of this format, written by this build: another build
+//!   would not continue it bit for bit, which is what a resume promises. A user can still ask to
+//!   go on with another build, knowingly.
+//! - A prepared bed (`particles.from_checkpoint`) needs only the particles, their springs and their
+//!   clock, which lead the body. Those are read from every format since 5, so that a bed prepared
+//!   once serves later versions.
+//! - The engines know nothing of files: what changed between formats is decoded here.
 
 use crate::coupling::Coupling;
 use crate::output::WritersState;
 use dem::{Energy, SystemState};
 use serde::{Deserialize, Serialize};
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 10;
-/// The oldest format still read. Format 4's neighbour lists were built with one skin for all
-/// particles, and carry no half-skins (see [`dem::neighbour::without_half_skins`]); formats 4
-/// and 5 hold the coupling's footprint scratch, which is read and dropped; formats 4 to 6 lack
-/// the run's start ([`RunStart`]); formats 4 to 7 hold the pressure sweep's δp scratch
-/// ([`gas::with_sweep_dp_stored`]); formats 4 to 8 lack the gas steps per exchange, which were one
-/// ([`crate::coupling::CouplingParams::substeps`]); formats 4 to 9 have no checksum and lack the
-/// derived blast numbers ([`derived_since_format_10`]).
-const OLDEST_FORMAT: u32 = 4;
-const FORMAT_UNIFORM_SKIN: u32 = 4;
-const LAST_FORMAT_WITH_FOOTPRINT: u32 = 5;
-const FIRST_FORMAT_WITH_START: u32 = 7;
-const LAST_FORMAT_WITH_SWEEP_DP: u32 = 7;
-const FIRST_FORMAT_WITH_SUBSTEPS: u32 = 9;
+pub const FORMAT: u32 = 11;
+/// The oldest format whose particles are read as a prepared bed. Format 4's neighbour lists
+/// carry no per-particle half-skins.
+const OLDEST_BED_FORMAT: u32 = 5;
+/// From format 10 the header holds the body's length and checksum; from 11 the build identity,
+/// which before lay at the start of the body.
 const FIRST_FORMAT_WITH_CHECKSUM: u32 = 10;
-/// Bytes before the body: magic, format, and from format 10 the body's length and CRC-32.
-const HEADER: usize = 8 + 4 + 8 + 4;
-
-thread_local! {
-    /// The format of the checkpoint being read; [`FORMAT`] outside a read.
-    static READING: std::cell::Cell<u32> = const { std::cell::Cell::new(FORMAT) };
-}
-
-/// Whether the checkpoint being read holds the coupling's footprint (formats 4 and 5).
-pub(crate) fn footprint_stored() -> bool {
-    READING.with(std::cell::Cell::get) <= LAST_FORMAT_WITH_FOOTPRINT
-}
-
-/// Runs `read`, a deserialisation of a checkpoint of format `format`, so that the fields that
-/// format lacks or stored differently are read as it wrote them.
-pub(crate) fn reading<R>(format: u32, read: impl FnOnce() -> R) -> R {
-    READING.with(|f| f.set(format));
-    let out = read();
-    READING.with(|f| f.set(FORMAT));
-    out
-}
-/// The binary's version; a checkpoint from another version is refused rather than misread.
-pub const BINARY: &str = env!("CARGO_PKG_VERSION");
 /// Name of the checkpoint in a run directory.
 pub const FILE: &str = "checkpoint.bin";
+
+/// The identity of this build: the crate version and the CRC-32 of the executable, so that any
+/// change to the code, the compiler or its options tells apart two binaries of one version.
+pub fn build() -> &'static str {
+    static BUILD: OnceLock<String> = OnceLock::new();
+    BUILD.get_or_init(|| {
+        let exe = std::env::current_exe().and_then(std::fs::read);
+        match exe {
+            Ok(bytes) => format!(
+                "{} {:08x}",
+                env!("CARGO_PKG_VERSION"),
+                crc32fast::hash(&bytes)
+            ),
+            Err(_) => format!("{} (executable unreadable)", env!("CARGO_PKG_VERSION")),
+        }
+    })
+}
 
 /// A whole run, stopped between two steps, as read back.
 #[derive(Deserialize)]
 pub struct Checkpoint {
-    pub binary: String,
     /// The scenario as parsed (overrides applied) and the file it came from.
     pub scenario_text: String,
     pub scenario_file: String,
@@ -74,7 +70,6 @@ pub struct Checkpoint {
 /// two read and write the same bytes).
 #[derive(Serialize)]
 pub struct CheckpointRef<'a> {
-    pub binary: &'a str,
     pub scenario_text: &'a str,
     pub scenario_file: &'a str,
     pub system: SystemState,
@@ -98,13 +93,11 @@ pub struct LoopState {
     pub wall_seconds: f64,
     /// The DEM configuration (box, walls, laws, skin) and the derived numbers (Δt) of the run.
     pub config: dem::Config,
-    #[serde(deserialize_with = "derived_since_format_10")]
     pub derived: crate::build::Derived,
     /// Budgets and latest batches of the discharges, feeds and consumes.
     pub sources: crate::sources::Sources,
     /// The ledger at the ends of the efficiency window, where passed.
     pub efficiency: crate::efficiency::Recorder,
-    #[serde(deserialize_with = "start_since_format_7")]
     pub start: RunStart,
 }
 
@@ -129,54 +122,27 @@ impl RunStart {
     }
 }
 
-/// Formats before 7 do not store the start: it reads as t = 0 with no steps, which is right for
-/// every run but one from a prepared bed (whose counters then include the bed's, as those
-/// formats reported them).
-fn start_since_format_7<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RunStart, D::Error> {
-    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_START {
-        Ok(RunStart::default())
-    } else {
-        RunStart::deserialize(d)
-    }
-}
-
-/// Formats before 10 lack the derived blast numbers (tuyeres, full blast, margin): they read as
-/// empty, and [`crate::run::resume`] derives them again from the scenario.
-fn derived_since_format_10<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<crate::build::Derived, D::Error> {
-    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_CHECKSUM {
-        crate::build::DerivedBefore10::deserialize(d).map(Into::into)
-    } else {
-        crate::build::Derived::deserialize(d)
-    }
-}
-
-/// Formats before 9 exchanged with the particles at every gas step: one gas step per exchange.
-pub(crate) fn substeps_since_format_9<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<usize, D::Error> {
-    if READING.with(std::cell::Cell::get) < FIRST_FORMAT_WITH_SUBSTEPS {
-        Ok(1)
-    } else {
-        usize::deserialize(d)
-    }
-}
-
 /// Why a checkpoint could not be read or written.
 #[derive(Debug)]
 pub enum CheckpointError {
-    Io(std::path::PathBuf, io::Error),
-    NotACheckpoint(std::path::PathBuf),
+    Io(PathBuf, io::Error),
+    NotACheckpoint(PathBuf),
+    /// A format this binary cannot read at all.
     Format {
-        path: std::path::PathBuf,
+        path: PathBuf,
         found: u32,
     },
-    Binary {
-        path: std::path::PathBuf,
+    /// An older format, whose particles can still serve as a prepared bed.
+    Older {
+        path: PathBuf,
+        found: u32,
+    },
+    /// Written by another build.
+    Build {
+        path: PathBuf,
         found: String,
     },
-    Corrupt(std::path::PathBuf, String),
+    Corrupt(PathBuf, String),
 }
 
 impl std::fmt::Display for CheckpointError {
@@ -188,15 +154,24 @@ impl std::fmt::Display for CheckpointError {
             }
             CheckpointError::Format { path, found } => write!(
                 f,
-                "{}: checkpoint format {found}, this binary reads formats {OLDEST_FORMAT} to \
-                 {FORMAT}",
+                "{}: checkpoint format {found}, this binary reads format {FORMAT} (and prepared \
+                 beds from format {OLDEST_BED_FORMAT})",
                 path.display()
             ),
-            CheckpointError::Binary { path, found } => write!(
+            CheckpointError::Older { path, found } => write!(
                 f,
-                "{}: written by raceway {found}, this is raceway {BINARY}; resume it with that \
-                 version",
+                "{}: checkpoint format {found} was written by an older raceway, and this one \
+                 resumes format {FORMAT} only; finish the run with the binary that wrote it, or \
+                 start a new run from its particles (particles.from_checkpoint)",
                 path.display()
+            ),
+            CheckpointError::Build { path, found } => write!(
+                f,
+                "{}: written by raceway {found}, this is raceway {}, which would not continue it \
+                 bit for bit; resume with the binary that wrote it, or pass --other-build to go \
+                 on anyway",
+                path.display(),
+                build()
             ),
             CheckpointError::Corrupt(p, e) => {
                 write!(f, "{}: the checkpoint is damaged ({e})", p.display())
@@ -212,9 +187,12 @@ pub fn write(path: &Path, ck: &CheckpointRef) -> Result<(), CheckpointError> {
     let io_err = |e| CheckpointError::Io(path.to_path_buf(), e);
     let body = postcard::to_stdvec(ck)
         .map_err(|e| CheckpointError::Corrupt(path.to_path_buf(), e.to_string()))?;
-    let mut bytes = Vec::with_capacity(HEADER + body.len());
+    let id = build().as_bytes();
+    let mut bytes = Vec::with_capacity(8 + 4 + 2 + id.len() + 12 + body.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&FORMAT.to_le_bytes());
+    bytes.extend_from_slice(&(id.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(id);
     bytes.extend_from_slice(&(body.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
     bytes.extend_from_slice(&body);
@@ -223,114 +201,216 @@ pub fn write(path: &Path, ck: &CheckpointRef) -> Result<(), CheckpointError> {
     std::fs::rename(&tmp, path).map_err(io_err)
 }
 
-/// Reads the checkpoint at `path`, refusing files of another format or binary version.
-pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
-    let p = || path.to_path_buf();
-    let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(p(), e))?;
-    if bytes.len() < 12 || &bytes[..8] != MAGIC {
-        return Err(CheckpointError::NotACheckpoint(p()));
-    }
-    let found = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if !(OLDEST_FORMAT..=FORMAT).contains(&found) {
-        return Err(CheckpointError::Format { path: p(), found });
-    }
-    let body = body(&bytes, found).map_err(|e| CheckpointError::Corrupt(p(), e))?;
-    // The binary version leads the body, so it can be checked before the rest is decoded.
-    let (binary, _): (String, _) = postcard::take_from_bytes(body)
-        .map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))?;
-    if binary != BINARY {
-        return Err(CheckpointError::Binary {
-            path: p(),
-            found: binary,
+/// A checkpoint file taken apart: its format, the build that wrote it (from format 11) and its
+/// body, checked against its length and checksum where the format has them.
+struct Parts<'a> {
+    format: u32,
+    build: Option<String>,
+    body: &'a [u8],
+}
+
+/// The format of a checkpoint file, or `None` if it is not one.
+fn format_of(bytes: &[u8]) -> Option<u32> {
+    (bytes.len() >= 12 && &bytes[..8] == MAGIC)
+        .then(|| u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes")))
+}
+
+fn parts<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parts<'a>, CheckpointError> {
+    let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
+    let format =
+        format_of(bytes).ok_or_else(|| CheckpointError::NotACheckpoint(path.to_path_buf()))?;
+    if !(OLDEST_BED_FORMAT..=FORMAT).contains(&format) {
+        let path = path.to_path_buf();
+        return Err(CheckpointError::Format {
+            path,
+            found: format,
         });
     }
-    let read = || reading(found, || postcard::from_bytes(body));
-    let decode = || {
-        if found <= LAST_FORMAT_WITH_SWEEP_DP {
-            gas::with_sweep_dp_stored(read)
-        } else {
-            read()
-        }
+    if format < FIRST_FORMAT_WITH_CHECKSUM {
+        let body = &bytes[12..];
+        return Ok(Parts {
+            format,
+            build: None,
+            body,
+        });
+    }
+    let mut at = 12;
+    let mut take = |n: usize| -> Result<&'a [u8], CheckpointError> {
+        let field = bytes
+            .get(at..at + n)
+            .ok_or_else(|| corrupt(format!("{} bytes, shorter than its header", bytes.len())))?;
+        at += n;
+        Ok(field)
     };
-    let decoded = if found == FORMAT_UNIFORM_SKIN {
-        dem::neighbour::without_half_skins(decode)
+    let build = if format == FORMAT {
+        let len = u16::from_le_bytes(take(2)?.try_into().expect("2 bytes"));
+        let id = std::str::from_utf8(take(len as usize)?)
+            .map_err(|_| corrupt("its build identity is not text".into()))?;
+        Some(id.to_string())
     } else {
-        decode()
+        None
     };
-    decoded.map_err(|e| CheckpointError::Corrupt(p(), e.to_string()))
-}
-
-/// The body of a checkpoint of format `found`: from format 10 it must be exactly as long as its
-/// header says and match its checksum.
-fn body(bytes: &[u8], found: u32) -> Result<&[u8], String> {
-    if found < FIRST_FORMAT_WITH_CHECKSUM {
-        return Ok(&bytes[12..]);
-    }
-    if bytes.len() < HEADER {
-        return Err(format!("{} bytes, shorter than its header", bytes.len()));
-    }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
-    let crc = u32::from_le_bytes(bytes[20..24].try_into().expect("4 bytes"));
-    let body = &bytes[HEADER..];
+    let len = u64::from_le_bytes(take(8)?.try_into().expect("8 bytes"));
+    let crc = u32::from_le_bytes(take(4)?.try_into().expect("4 bytes"));
+    let body = &bytes[at..];
     if body.len() as u64 != len {
-        return Err(format!(
+        return Err(corrupt(format!(
             "its body is {} bytes where its header says {len}: the file was cut short or added to",
             body.len()
-        ));
+        )));
     }
     if crc32fast::hash(body) != crc {
-        return Err("its checksum does not match: it was changed after it was written".into());
+        return Err(corrupt(
+            "its checksum does not match: it was changed after it was written".into(),
+        ));
     }
-    Ok(body)
+    Ok(Parts {
+        format,
+        build,
+        body,
+    })
 }
 
-/// The particles of a checkpoint and the Verlet skin they were run with: a prepared bed that
-/// another scenario starts from (`particles.from_checkpoint`).
+/// Reads the checkpoint at `path` to resume it: this format only, from this build unless
+/// `any_build`. The state is checked to fit together before anything steps it.
+pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError> {
+    let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
+    let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
+    if let Some(found) = format_of(&bytes).filter(|&f| f != FORMAT && f >= OLDEST_BED_FORMAT) {
+        let path = path.to_path_buf();
+        return Err(CheckpointError::Older { path, found });
+    }
+    let parts = parts(path, &bytes)?;
+    let found = parts.build.unwrap_or_default();
+    if !any_build && found != build() {
+        let path = path.to_path_buf();
+        return Err(CheckpointError::Build { path, found });
+    }
+    let ck: Checkpoint = postcard::from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
+    ck.system.check().map_err(corrupt)?;
+    if let Some(c) = &ck.coupling {
+        c.check().map_err(corrupt)?;
+    }
+    Ok(ck)
+}
+
+/// The particles of a checkpoint of any format since 5 and the Verlet skin they were run with:
+/// a prepared bed that another scenario starts from (`particles.from_checkpoint`). Before
+/// format 11 the body began with the writer's version string.
 pub fn read_bed(path: &Path) -> Result<(SystemState, f64), CheckpointError> {
-    let ck = read(path)?;
-    Ok((ck.system, ck.run.config.skin))
+    let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
+    let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
+    let parts = parts(path, &bytes)?;
+    let system = if parts.format == FORMAT {
+        let (bed, _): ((String, String, SystemState), _) =
+            postcard::take_from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
+        bed.2
+    } else {
+        let (bed, _): ((String, String, String, SystemState), _) =
+            postcard::take_from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
+        bed.3
+    };
+    system.check().map_err(corrupt)?;
+    let skin = system.skin();
+    Ok((system, skin))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dem::{ContactParams, NewParticle};
+    use glam::DVec3;
 
-    /// A format before 7 ends without the start: it reads as the start of time, and the bytes
-    /// around it read as written.
-    #[test]
-    fn a_missing_start_reads_as_time_zero() {
-        #[derive(Serialize, Deserialize)]
-        struct Around {
-            before: u32,
-            #[serde(deserialize_with = "start_since_format_7")]
-            start: RunStart,
-            after: f64,
-        }
-        let start = RunStart {
-            time: 0.6,
-            steps: 80_000,
-            neighbour_builds: 900,
+    fn bed() -> dem::System {
+        let contact = ContactParams {
+            stiffness: 1.6e4,
+            restitution: 0.9,
+            friction: 0.3,
+            stiffness_ratio: dem::MINDLIN_RATIO,
         };
-        let now = postcard::to_stdvec(&Around {
-            before: 7,
-            start,
-            after: 2.5,
-        })
-        .unwrap();
-        let back: Around = postcard::from_bytes(&now).unwrap();
-        assert_eq!((back.before, back.after), (7, 2.5));
-        assert_eq!(
-            (
-                back.start.time,
-                back.start.steps,
-                back.start.neighbour_builds
-            ),
-            (0.6, 80_000, 900)
-        );
-        let old = postcard::to_stdvec(&(7u32, 2.5f64)).unwrap();
-        let back: Around = reading(6, || postcard::from_bytes(&old)).unwrap();
-        assert_eq!((back.before, back.after), (7, 2.5));
-        assert_eq!((back.start.time, back.start.steps), (0.0, 0));
-        assert!(!footprint_stored());
+        let config = dem::Config {
+            domain_min: DVec3::ZERO,
+            domain_max: DVec3::splat(0.1),
+            walls: [true; 6],
+            gravity: DVec3::new(0.0, 0.0, -9.81),
+            particle_contact: contact,
+            wall_contact: [contact; 6],
+            max_overlap: 0.25,
+            skin: 6e-4,
+            frozen: false,
+        };
+        let ball = |id: u64, z: f64| NewParticle {
+            id,
+            pos: DVec3::new(0.05, 0.05, z),
+            vel: DVec3::ZERO,
+            omega: DVec3::ZERO,
+            diameter: 0.006,
+            density: 1000.0,
+        };
+        dem::System::new(config, [ball(0, 0.003), ball(1, 0.0089)]).unwrap()
+    }
+
+    /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
+    /// 10 (checksum, version string first) and 11 (build in the header), with whatever followed
+    /// the particles left unread; a resume of the older two is refused as older, and format 4
+    /// is not read at all.
+    #[test]
+    fn beds_are_read_from_every_format_since_5() {
+        let sys = bed();
+        let state = sys.state();
+        let trailing = [7u8; 40];
+        let old_body = {
+            let mut b = postcard::to_stdvec(&("0.1.0", "text", "bed.toml", &state)).unwrap();
+            b.extend_from_slice(&trailing);
+            b
+        };
+        let new_body = {
+            let mut b = postcard::to_stdvec(&("text", "bed.toml", &state)).unwrap();
+            b.extend_from_slice(&trailing);
+            b
+        };
+        let file = |format: u32, build: Option<&str>, body: &[u8], checksum: bool| {
+            let mut f = MAGIC.to_vec();
+            f.extend_from_slice(&format.to_le_bytes());
+            if let Some(id) = build {
+                f.extend_from_slice(&(id.len() as u16).to_le_bytes());
+                f.extend_from_slice(id.as_bytes());
+            }
+            if checksum {
+                f.extend_from_slice(&(body.len() as u64).to_le_bytes());
+                f.extend_from_slice(&crc32fast::hash(body).to_le_bytes());
+            }
+            f.extend_from_slice(body);
+            f
+        };
+        let dir = std::env::temp_dir().join(format!("raceway-beds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(FILE);
+        let bits = |s: &SystemState| -> Vec<u64> {
+            s.particles()
+                .pos
+                .iter()
+                .flat_map(|p| p.to_array())
+                .map(f64::to_bits)
+                .collect()
+        };
+        for (format, bytes) in [
+            (9, file(9, None, &old_body, false)),
+            (10, file(10, None, &old_body, true)),
+            (11, file(11, Some(build()), &new_body, true)),
+        ] {
+            std::fs::write(&path, &bytes).unwrap();
+            let (back, skin) = read_bed(&path).unwrap_or_else(|e| panic!("format {format}: {e}"));
+            assert_eq!(bits(&back), bits(&state), "format {format}");
+            assert_eq!(skin, 6e-4);
+            if format < FORMAT {
+                let e = read(&path, true).err().expect("an older format resumes");
+                assert!(matches!(e, CheckpointError::Older { found, .. } if found == format));
+            }
+        }
+        std::fs::write(&path, file(4, None, &old_body, false)).unwrap();
+        let e = read_bed(&path).expect_err("format 4 is read");
+        assert!(e.to_string().contains("checkpoint format 4"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -67,7 +67,7 @@ mod footprint;
 pub use bed::initial_bed_voidage;
 use bed::{fixed_solid, smooth};
 pub use footprint::segment_fraction;
-use footprint::{face_mean, face_shape, flat, footprint_scratch, sphere_volume, Footprint};
+use footprint::{face_mean, face_shape, flat, sphere_volume, Footprint};
 
 /// Most DEM steps in one exchange with the gas, so that the void fraction moves little between
 /// two even where the Courant limit of a quiet gas would allow more; also the most gas steps in
@@ -94,7 +94,6 @@ pub struct CouplingParams {
     /// Courant-limited gas step, so the particles are spread, and their forces set, once per m
     /// gas steps: where a jet sets the gas step (the tuyere), that is the coupling's cost divided
     /// by m, while the particles still move a small part of a cell between exchanges.
-    #[serde(deserialize_with = "crate::checkpoint::substeps_since_format_9")]
     pub substeps: usize,
 }
 
@@ -166,7 +165,8 @@ struct CellSums {
 pub struct Coupling {
     gas: GasSolver,
     params: CouplingParams,
-    #[serde(with = "footprint_scratch")]
+    /// Scratch, recomputed at every exchange.
+    #[serde(skip)]
     foot: Footprint,
     sums: CellSums,
     eps_old: CellField,
@@ -232,6 +232,50 @@ impl Coupling {
     /// is, normally at rest: buoyancy and the drag of still gas).
     pub fn new(gas: GasSolver, params: CouplingParams, system: &mut System) -> Self {
         Self::with_fixed_beds(gas, params, &[], None, system)
+    }
+
+    /// Whether the state fits together: the gas solver's fields its grid ([`GasSolver::check`]),
+    /// and every per-cell and per-face array the grid's counts. A coupling read back from a file
+    /// is checked before it steps.
+    pub fn check(&self) -> Result<(), String> {
+        self.gas.check()?;
+        let grid = self.gas.grid();
+        let cells = grid.num_cells();
+        let faces = |a: usize| face_shape(grid.n, a).iter().product::<usize>();
+        let fields = [&self.eps_old, &self.eps_new].iter().all(|f| f.fits(grid))
+            && [&self.drag_k, &self.solid_vel, &self.grad]
+                .iter()
+                .all(|f| f.fits(grid));
+        let s = &self.sums;
+        let per_cell = [&s.solid, &s.scratch, &self.fixed, &self.cell_b]
+            .into_iter()
+            .chain(&s.momentum)
+            .chain(&self.cell_bu)
+            .chain(&self.cell_dp)
+            .all(|v| v.len() == cells);
+        let per_face = [
+            &self.c_face,
+            &self.w_face,
+            &self.c_fixed,
+            &self.k_face,
+            &self.vs_face,
+            &self.eps_face,
+            &self.cv_face,
+            &self.u_face,
+            &self.flux_face,
+            &self.g_face,
+        ]
+        .iter()
+        .all(|per_axis| (0..3).all(|a| per_axis[a].len() == faces(a)))
+            && (0..3).all(|a| self.inflow[a].len() == faces(a));
+        if fields && per_cell && per_face {
+            Ok(())
+        } else {
+            Err(format!(
+                "the coupling's arrays do not fit its {:?} gas cells",
+                grid.n
+            ))
+        }
     }
 
     /// [`Coupling::new`] with fixed beds in the gas, some of them perhaps resolved later.

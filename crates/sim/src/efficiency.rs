@@ -61,10 +61,10 @@ impl std::fmt::Display for NoWindow {
 }
 
 /// The window for `sc`: `output.efficiency_window` as given (its end clipped to the end of the
-/// run); else from full blast (the latest `start + ramp` over the inlets) plus
+/// run); else from full blast ([`Scenario::full_blast`]) plus
 /// `output.efficiency_margin` to the end of the run.
 pub fn window(sc: &Scenario) -> Result<Window, NoWindow> {
-    let gas = sc.gas.as_ref().ok_or(NoWindow::NoGas)?;
+    let full_blast = sc.full_blast().ok_or(NoWindow::NoGas)?;
     let end = sc.run.end_time;
     match sc.output.efficiency_window {
         Some([start, _]) if start >= end => Err(NoWindow::StartsAfterEnd { start, end }),
@@ -73,11 +73,6 @@ pub fn window(sc: &Scenario) -> Result<Window, NoWindow> {
             to: to.min(end),
         }),
         None => {
-            let full_blast = gas
-                .inlet
-                .iter()
-                .map(|i| i.start + i.ramp)
-                .fold(0.0, f64::max);
             let margin = sc.output.efficiency_margin.unwrap_or(DEFAULT_MARGIN);
             if full_blast + margin >= end {
                 return Err(NoWindow::DefaultEmpty {

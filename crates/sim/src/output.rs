@@ -41,6 +41,10 @@ pub const RACEWAY_COLUMNS: [&str; 4] = [
     "burden_descent",
 ];
 
+/// Column of `series.csv` after the raceway's when a tuyere follows a schedule: the blast volume
+/// of all tuyeres at that time, Nm³/s.
+pub const BLAST_COLUMN: &str = "blast_volume";
+
 /// An I/O failure with the path it concerns.
 #[derive(Debug)]
 pub struct OutputError {
@@ -131,6 +135,8 @@ pub struct Writers {
     probes: Vec<[f64; 3]>,
     /// The opening whose raceway the series follows, and the cavity's voidage threshold.
     raceway: Option<(raceway::Opening, f64)>,
+    /// Whether the series has [`BLAST_COLUMN`].
+    blast: bool,
     tracks: Option<(Csv, Vec<u64>)>,
     snapshots: Option<Snapshots>,
 }
@@ -155,14 +161,15 @@ struct Snapshots {
 impl Writers {
     /// Creates the output directory and opens its files. `probes` are names and positions;
     /// `gas` says whether gas snapshots go with the particle ones; `raceway`, the opening whose
-    /// raceway the series follows and the cavity's voidage threshold, adds [`RACEWAY_COLUMNS`].
+    /// raceway the series follows and the cavity's voidage threshold, adds [`RACEWAY_COLUMNS`];
+    /// `blast` adds [`BLAST_COLUMN`].
     pub fn create(
         dir: &Path,
         track: &[u64],
         probes: &[(String, [f64; 3])],
         snapshots: bool,
         gas: bool,
-        raceway: Option<(raceway::Opening, f64)>,
+        (raceway, blast): (Option<(raceway::Opening, f64)>, bool),
     ) -> Result<Self, OutputError> {
         std::fs::create_dir_all(dir).map_err(at(dir))?;
         let probe_columns: Vec<String> = probes
@@ -173,6 +180,7 @@ impl Writers {
             .iter()
             .copied()
             .chain(raceway.iter().flat_map(|_| RACEWAY_COLUMNS))
+            .chain(blast.then_some(BLAST_COLUMN))
             .chain(probe_columns.iter().map(String::as_str))
             .collect();
         let series = Csv::create(dir.join("series.csv"), &header)?;
@@ -203,6 +211,7 @@ impl Writers {
             series,
             probes: probes.iter().map(|(_, x)| *x).collect(),
             raceway,
+            blast,
             tracks,
             snapshots,
         })
@@ -227,7 +236,7 @@ impl Writers {
         track: &[u64],
         probes: &[(String, [f64; 3])],
         gas: bool,
-        raceway: Option<(raceway::Opening, f64)>,
+        (raceway, blast): (Option<(raceway::Opening, f64)>, bool),
         (state, time): (&WritersState, f64),
     ) -> Result<Self, OutputError> {
         let series = Csv::reopen(dir.join("series.csv"), state.series_len)?;
@@ -257,6 +266,7 @@ impl Writers {
             series,
             probes: probes.iter().map(|(_, x)| *x).collect(),
             raceway,
+            blast,
             tracks,
             snapshots,
         })
@@ -277,7 +287,7 @@ impl Writers {
             raceway_depth: None,
         };
         let blast = gas.map_or(0.0, Coupling::blast_energy);
-        let (probes, followed) = (&self.probes, self.raceway);
+        let (probes, followed, blast_column) = (&self.probes, self.raceway, self.blast);
         self.series.row(|w| {
             write!(
                 w,
@@ -308,6 +318,15 @@ impl Writers {
                     cavity.depth, cavity.height, cavity.volume
                 )?;
                 summary.raceway_depth = Some(cavity.depth);
+            }
+            if let (Some(c), true) = (gas, blast_column) {
+                let t = sys.time();
+                let tuyeres = &c.gas().boundary_conditions().tuyeres;
+                let now: f64 = tuyeres
+                    .iter()
+                    .map(|y| y.blast_volume * y.ramp.factor(t))
+                    .sum();
+                write!(w, ",{now}")?;
             }
             if let Some(c) = gas {
                 for x in probes {

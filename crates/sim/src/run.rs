@@ -198,7 +198,7 @@ pub fn run(
         &probes,
         sc.output.snapshot_interval > 0.0,
         coupling.is_some(),
-        followed_raceway(sc, coupling.as_ref()),
+        (followed_raceway(sc, coupling.as_ref()), scheduled(sc)),
     )?;
     let o = &sc.output;
     let sim = Simulation {
@@ -224,15 +224,29 @@ pub fn run(
     sim.drive(progress, stop)
 }
 
+/// How to continue a run ([`resume`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ResumeOptions {
+    /// Run to this time instead of the scenario's `end_time`, s.
+    pub end_time: Option<f64>,
+    /// Accept a checkpoint written by another build ([`checkpoint::read`]).
+    pub other_build: bool,
+}
+
 /// Continues the run in `dir` from its checkpoint, appending to its outputs, to `end_time` (or
 /// the scenario's own). The result is the same, row for row, as a run never interrupted.
 pub fn resume(
     dir: &Path,
-    end_time: Option<f64>,
+    options: ResumeOptions,
     progress: &mut dyn FnMut(&Progress<'_>),
     stop: &AtomicBool,
 ) -> Result<(Scenario, Outcome), RunError> {
-    let ck = checkpoint::read(&dir.join(checkpoint::FILE)).map_err(RunError::Checkpoint)?;
+    let ResumeOptions {
+        end_time,
+        other_build,
+    } = options;
+    let ck =
+        checkpoint::read(&dir.join(checkpoint::FILE), other_build).map_err(RunError::Checkpoint)?;
     let mut sc = crate::scenario::parse_str(&ck.scenario_file, &ck.scenario_text, &[])
         .map_err(RunError::Scenario)?;
     let state = ck.run;
@@ -256,11 +270,6 @@ pub fn resume(
         )));
     }
     let mut derived = state.derived;
-    (
-        derived.tuyeres,
-        derived.full_blast,
-        derived.efficiency_margin,
-    ) = crate::build::blast_numbers(&sc);
     // As `build::prepare` counts them, from where this run began.
     let start = state.start;
     derived.steps = crate::build::last_step((start.time, start.steps), sc.run.end_time, derived.dt);
@@ -270,7 +279,7 @@ pub fn resume(
         &sc.output.track,
         &probes,
         ck.coupling.is_some(),
-        followed_raceway(&sc, ck.coupling.as_ref()),
+        (followed_raceway(&sc, ck.coupling.as_ref()), scheduled(&sc)),
         (&state.writers, system.time()),
     )?;
     let o = &sc.output;
@@ -438,7 +447,6 @@ impl Simulation {
             start: self.start,
         };
         let ck = CheckpointRef {
-            binary: checkpoint::BINARY,
             scenario_text: self.sc.text(),
             scenario_file: self.sc.file_label(),
             system: self.system.state(),
@@ -451,6 +459,11 @@ impl Simulation {
             other => RunError::Checkpoint(other),
         })
     }
+}
+
+/// Whether a tuyere follows a schedule, so that `series.csv` records the blast volume.
+fn scheduled(sc: &Scenario) -> bool {
+    (sc.gas.iter().flat_map(|g| &g.inlet)).any(|i| i.is_tuyere() && i.schedule.is_some())
 }
 
 /// The opening whose raceway `series.csv` follows, with the cavity's voidage threshold.

@@ -299,7 +299,7 @@ fn damaged_checkpoints_give_errors_not_panics() {
                 std::thread::current().id()
             ));
             std::fs::write(&path, bytes).unwrap();
-            if let Err(e) = checkpoint::read(&path) {
+            if let Err(e) = checkpoint::read(&path, false) {
                 assert!(!e.to_string().trim().is_empty());
             }
         },

@@ -157,7 +157,7 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
         &[],
         false,
         true,
-        Some((opening, DEFAULT_VOIDAGE)),
+        (Some((opening, DEFAULT_VOIDAGE)), false),
     )
     .unwrap();
     w.series_row(&m.system, &m.system.energy(), Some(c))

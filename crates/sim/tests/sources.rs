@@ -500,7 +500,16 @@ fn resumed_sources_continue_row_for_row() {
     let half = parse_str("resume.toml", &text, &["run.end_time=0.0305".into()]).unwrap();
     let split = dir("split");
     sim::run::run(&half, prepare(&half).unwrap(), &split, &mut |_| {}, &stop).unwrap();
-    sim::run::resume(&split, Some(0.06), &mut |_| {}, &stop).unwrap();
+    sim::run::resume(
+        &split,
+        sim::run::ResumeOptions {
+            end_time: Some(0.06),
+            other_build: false,
+        },
+        &mut |_| {},
+        &stop,
+    )
+    .unwrap();
     let series = |d: &std::path::Path| std::fs::read_to_string(d.join("series.csv")).unwrap();
     let (a, b) = (series(&whole), series(&split));
     let col = |s: &str, name: &str| -> f64 {

@@ -27,31 +27,6 @@ fn tuyere(face: BoxFace, center: [f64; 3], diameter: f64, ramp: Ramp) -> Tuyere 
 
 /// Face void fractions by hand on a 3 × 2 × 4 grid of distinct ε: the mean of the two cells
 /// inside, the adjacent cell's value on the boundary; the same by z-planes in parallel.
-/// The sweep's δp is written as nothing; where an older solver stored it (a cell field), it
-/// is read past, and what follows reads as written.
-#[test]
-fn a_stored_sweep_dp_is_read_past() {
-    #[derive(serde::Serialize, serde::Deserialize)]
-    struct Around {
-        before: u32,
-        #[serde(with = "dropped_dp")]
-        dp: (),
-        after: f64,
-    }
-    let now = postcard::to_stdvec(&Around {
-        before: 7,
-        dp: (),
-        after: 2.5,
-    })
-    .unwrap();
-    assert_eq!(now, postcard::to_stdvec(&(7u32, 2.5f64)).unwrap());
-    let grid = Grid::new([3, 2, 2], [0.0; 3], [0.03, 0.02, 0.02]).unwrap();
-    let old = postcard::to_stdvec(&(7u32, CellField::zeros(&grid), 2.5f64)).unwrap();
-    let back: Around = with_sweep_dp_stored(|| postcard::from_bytes(&old)).unwrap();
-    assert_eq!((back.before, back.after), (7, 2.5));
-    assert!(!SWEEP_DP_STORED.with(std::cell::Cell::get));
-}
-
 #[test]
 fn face_voidage_is_the_mean_of_the_two_cells() {
     let grid = Grid::new([3, 2, 4], [0.0; 3], [0.03, 0.02, 0.04]).unwrap();
@@ -177,7 +152,7 @@ fn tuyere_momentum_flux() {
         ),
     ];
     for (n, size, face, center, d, eps) in cases {
-        let t = tuyere(face, center, d, full);
+        let t = tuyere(face, center, d, full.clone());
         let f = t.flow();
         let expected = AIR.density * f.velocity * f.velocity * f.area;
         let mut s = solver(n, size, &[t]);
@@ -200,10 +175,7 @@ fn tuyere_momentum_flux() {
 /// During the ramp the velocity scales as s, the momentum flux as s².
 #[test]
 fn tuyere_momentum_scales_as_s_squared() {
-    let ramp = Ramp {
-        start: 0.5,
-        duration: 0.2,
-    };
+    let ramp = Ramp::linear(0.5, 0.2);
     let t = tuyere(BoxFace::XMin, [0.0, 0.015, 0.1], 0.008, ramp);
     let f = t.flow();
     let mut s = solver([10, 1, 12], [0.3, 0.03, 0.36], &[t]);
@@ -233,4 +205,20 @@ fn opening_shares() {
     let shares: f64 = s.tuyeres[0].open.iter().map(|o| o.2).sum();
     assert!((shares - 1.0).abs() < 1e-14);
     assert!(s.tuyeres[0].open.len() > 4);
+}
+
+/// A solver as built passes its check; one whose pressure field belongs to another grid, or
+/// whose tuyere points off the grid, is refused.
+#[test]
+fn a_solver_out_of_step_with_its_grid_is_refused() {
+    let t = tuyere(BoxFace::XMin, [0.0, 0.015, 0.1], 0.008, Ramp::default());
+    let solver = solver([6, 3, 20], [0.06, 0.03, 0.2], &[t]);
+    solver.check().unwrap();
+    let mut other = solver.clone();
+    let bigger = Grid::new([7, 3, 20], [0.0; 3], [0.07, 0.03, 0.2]).unwrap();
+    other.p = CellField::zeros(&bigger);
+    assert!(other.check().unwrap_err().contains("does not fit"));
+    let mut off = solver.clone();
+    off.tuyeres[0].front = [99, 0, 0];
+    assert!(off.check().unwrap_err().contains("off the grid"));
 }

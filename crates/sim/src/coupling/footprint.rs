@@ -31,27 +31,6 @@ pub(super) struct Footprint {
     chunk_counts: Vec<u32>,
 }
 
-/// The footprint is scratch: nothing is written for it. Checkpoints of formats 4 and 5 stored its
-/// cells and shares (span, first cells, counts, shares), which are read and dropped.
-pub(super) mod footprint_scratch {
-    use super::Footprint;
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(_: &Footprint, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_unit()
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Footprint, D::Error> {
-        if crate::checkpoint::footprint_stored() {
-            type Stored = (usize, Vec<[u32; 3]>, Vec<[u8; 3]>, Vec<f64>);
-            Stored::deserialize(d)?;
-        } else {
-            <()>::deserialize(d)?;
-        }
-        Ok(Footprint::default())
-    }
-}
-
 /// Fraction of a sphere of radius r below the plane at height h over its centre, h ∈ [−r, r]:
 /// the spherical segment π(r+h)²(2r−h)/3 over 4πr³/3 (the volume of a spherical cap, e.g.
 /// Bronshtein & Semendyayev §3.3.4). Clamped outside [−r, r].

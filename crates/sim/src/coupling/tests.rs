@@ -1,67 +1,6 @@
 use super::*;
 use gas::Grid;
 
-/// The footprint is written as nothing; where a checkpoint of format 4 or 5 stored one (span,
-/// first cells, counts, shares), it is read past, and what follows reads as written.
-#[test]
-fn a_stored_footprint_is_read_past() {
-    #[derive(Serialize, Deserialize)]
-    struct Around {
-        before: u32,
-        #[serde(with = "footprint_scratch")]
-        foot: Footprint,
-        after: f64,
-    }
-    let now = postcard::to_stdvec(&Around {
-        before: 7,
-        foot: Footprint::default(),
-        after: 2.5,
-    })
-    .unwrap();
-    assert_eq!(now, postcard::to_stdvec(&(7u32, 2.5f64)).unwrap());
-    let back: Around = postcard::from_bytes(&now).unwrap();
-    assert_eq!((back.before, back.after), (7, 2.5));
-    let stored = (2usize, vec![[1u32, 2, 3]], vec![[2u8, 1, 2]], vec![0.25; 6]);
-    let old = postcard::to_stdvec(&(7u32, stored, 2.5f64)).unwrap();
-    let back: Around = crate::checkpoint::reading(5, || postcard::from_bytes(&old)).unwrap();
-    assert_eq!((back.before, back.after), (7, 2.5));
-    assert!(!crate::checkpoint::footprint_stored());
-}
-
-/// Checkpoints before format 9 exchanged at every gas step and stored no `substeps`: their
-/// parameters read as one gas step per exchange, and those of format 9 as written.
-#[test]
-fn substeps_before_format_9_read_as_one() {
-    let params = CouplingParams {
-        drag_diameter: 0.003,
-        min_voidage: 0.2,
-        smoothing: 0.0,
-        max_unconverged_steps: 20,
-        gravity: DVec3::new(0.0, 0.0, -9.81),
-        substeps: 2,
-    };
-    let now = postcard::to_stdvec(&(params, 7u32)).unwrap();
-    let back: (CouplingParams, u32) = postcard::from_bytes(&now).unwrap();
-    assert_eq!(back, (params, 7));
-    let old = postcard::to_stdvec(&(
-        (0.003, 0.2, 0.0, 20usize, DVec3::new(0.0, 0.0, -9.81)),
-        7u32,
-    ))
-    .unwrap();
-    let back: (CouplingParams, u32) =
-        crate::checkpoint::reading(8, || postcard::from_bytes(&old)).unwrap();
-    assert_eq!(
-        back,
-        (
-            CouplingParams {
-                substeps: 1,
-                ..params
-            },
-            7
-        )
-    );
-}
-
 /// The parallel counting sort gives the stable order by first z-layer, on any thread
 /// count, over several chunks of particles and layers left empty.
 #[test]

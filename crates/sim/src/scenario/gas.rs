@@ -89,6 +89,12 @@ pub struct Inlet {
     /// Time of the linear ramp to full flow, s (0 = a step).
     #[serde(default)]
     pub ramp: f64,
+    /// The flow against time instead of `start` and `ramp`: points (time s, blast volume Nm³/s of a
+    /// tuyere or superficial velocity m/s of a uniform inlet), linear between them, held before the
+    /// first and after the last; two points at one time make a step. The largest value is the
+    /// inlet's full flow (`blast_volume` or `velocity`, filled in from it).
+    #[serde(default)]
+    pub schedule: Option<Vec<[f64; 2]>>,
 }
 
 impl Inlet {
@@ -103,12 +109,93 @@ impl Inlet {
         self.temperature.unwrap_or(DEFAULT_BLAST_TEMPERATURE)
     }
 
-    fn ramp(&self) -> Ramp {
-        Ramp {
-            start: self.start,
-            duration: self.ramp,
+    /// The flow against time as the gas crate takes it: the schedule's values over its peak, or
+    /// the linear ramp.
+    pub fn ramp(&self) -> Ramp {
+        match &self.schedule {
+            Some(points) => {
+                let peak = schedule_peak(points);
+                Ramp::scheduled(points.iter().map(|&[t, v]| [t, v / peak]).collect())
+            }
+            None => Ramp::linear(self.start, self.ramp),
         }
     }
+}
+
+/// The largest value of a schedule: the inlet's full flow.
+fn schedule_peak(points: &[[f64; 2]]) -> f64 {
+    points.iter().map(|p| p[1]).fold(0.0, f64::max)
+}
+
+impl Scenario {
+    /// Checks each inlet's `schedule` and fills in the full flow it implies, before the other
+    /// checks see the inlet: a tuyere's `blast_volume`, a uniform inlet's `velocity`.
+    pub(super) fn lower_schedules(&mut self) -> Result<(), super::ScenarioError> {
+        let Some(g) = &self.gas else { return Ok(()) };
+        let mut peaks = Vec::new();
+        for (i, inlet) in g.inlet.iter().enumerate() {
+            let Some(points) = &inlet.schedule else {
+                peaks.push(None);
+                continue;
+            };
+            let (full, unit, given) = if inlet.is_tuyere() {
+                ("blast_volume", "Nm^3/s", inlet.blast_volume.is_some())
+            } else {
+                ("velocity", "m/s", inlet.velocity.is_some())
+            };
+            let problem = if given {
+                Some(format!(
+                    "give `{full}` or `schedule`, not both: the schedule's peak is the full flow"
+                ))
+            } else if inlet.start != 0.0 || inlet.ramp != 0.0 {
+                Some("`start` and `ramp` do not apply with a schedule: its points say when".into())
+            } else {
+                schedule_problem(points, unit)
+            };
+            if let Some(message) = problem {
+                return Err(self.error(&format!("gas.inlet.{i}.schedule"), message));
+            }
+            peaks.push(Some(schedule_peak(points)));
+        }
+        let g = self.gas.as_mut().expect("checked above");
+        for (inlet, peak) in g.inlet.iter_mut().zip(peaks) {
+            match peak {
+                Some(p) if inlet.is_tuyere() => inlet.blast_volume = Some(p),
+                Some(p) => inlet.velocity = Some(p),
+                None => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What is wrong with a schedule's points, if anything.
+fn schedule_problem(points: &[[f64; 2]], unit: &str) -> Option<String> {
+    if points.is_empty() {
+        return Some("needs at least one point [time, value]".into());
+    }
+    for (k, &[t, v]) in points.iter().enumerate() {
+        if !(t.is_finite() && t >= 0.0) {
+            return Some(format!("point {k}: time {t} s must be finite and ≥ 0"));
+        }
+        if !(v.is_finite() && v >= 0.0) {
+            return Some(format!("point {k}: {v} {unit} must be finite and ≥ 0"));
+        }
+        if k > 0 && t < points[k - 1][0] {
+            return Some(format!(
+                "point {k} at {t} s comes before point {} at {} s: times must not decrease",
+                k - 1,
+                points[k - 1][0]
+            ));
+        }
+        if k > 1 && t == points[k - 2][0] {
+            return Some(format!(
+                "points {} to {k} share {t} s: a step takes two points, not three",
+                k - 2
+            ));
+        }
+    }
+    (schedule_peak(points) == 0.0).then(|| "never blows: every value is 0".to_string())
 }
 
 /// `[[gas.outlet]]`: a face held at a constant gauge pressure.

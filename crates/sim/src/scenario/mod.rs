@@ -453,6 +453,7 @@ pub fn parse_str(file_label: &str, text: &str, sets: &[String]) -> Result<Scenar
     );
     scenario.text = final_text.into_owned();
     scenario.source = source;
+    scenario.lower_schedules()?;
     validate::check(&scenario)?;
     Ok(scenario)
 }

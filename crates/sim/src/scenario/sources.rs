@@ -42,11 +42,24 @@ pub enum Zone {
 }
 
 impl Scenario {
-    /// Time the blast starts: the earliest inlet `start`, `None` without an inlet.
+    /// Time the blast starts: the earliest that an inlet blows (its `start`, or its schedule's
+    /// first flow), `None` without an inlet or if none ever blows.
     pub fn blast_start(&self) -> Option<f64> {
         (self.gas.iter().flat_map(|g| g.inlet.iter()))
-            .map(|i| i.start)
+            .filter_map(|i| i.ramp().first_on())
             .reduce(f64::min)
+    }
+
+    /// When every inlet first reaches its full flow (the latest `start + ramp`, or schedule
+    /// peak), `None` without gas.
+    pub fn full_blast(&self) -> Option<f64> {
+        let gas = self.gas.as_ref()?;
+        Some(
+            gas.inlet
+                .iter()
+                .map(|i| i.ramp().first_full())
+                .fold(0.0, f64::max),
+        )
     }
 
     /// Whether a `[[gas.inlet]]` is a tuyere.

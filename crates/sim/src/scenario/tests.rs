@@ -463,10 +463,7 @@ position = [0.1, 0.015, 0.1]
         g.bcs.face(BoxFace::ZMin),
         &FaceBc::Inlet {
             velocity: 0.5,
-            ramp: Ramp {
-                start: 0.4,
-                duration: 0.2
-            }
+            ramp: Ramp::linear(0.4, 0.2)
         }
     );
     assert_eq!(
@@ -654,4 +651,34 @@ fn a_face_overrides_the_wall_law_on_that_face_only() {
     let laws = built.system.config().wall_contact;
     assert_eq!(laws[2], y_min);
     assert_eq!(laws[3], sc.contact.wall);
+}
+
+/// A tuyere's schedule lowers to the gas crate's factors (values over the peak) and fills in
+/// the full blast volume; the blast starts where the schedule first blows, and is full at its
+/// first peak. A uniform inlet's schedule gives its velocity.
+#[test]
+fn a_schedule_lowers_to_factors_of_its_peak() {
+    let text = with_gas("").replace(
+        "blast_volume = 1.33e-2",
+        "schedule = [[0.3, 0.0], [0.5, 1.0e-2], [0.9, 2.0e-2], [1.3, 1.0e-2]]",
+    );
+    let s = parse_str("slot.toml", &text, &[]).unwrap();
+    let inlet = &s.gas.as_ref().unwrap().inlet[0];
+    assert_eq!(inlet.blast_volume, Some(2.0e-2));
+    let g = s.gas_setup().unwrap();
+    let ramp = &g.bcs.tuyeres[0].ramp;
+    assert_eq!(
+        ramp.schedule,
+        vec![[0.3, 0.0], [0.5, 0.5], [0.9, 1.0], [1.3, 0.5]]
+    );
+    assert_eq!(g.bcs.tuyeres[0].blast_volume, 2.0e-2);
+    assert_eq!((s.blast_start(), s.full_blast()), (Some(0.3), Some(0.9)));
+    solver_accepts(&s);
+    let uniform = with_gas("").replace(
+        "center = [0.0, 0.015, 0.1]\ndiameter = 0.008\nblast_volume = 1.33e-2",
+        "schedule = [[0.0, 0.2], [1.0, 0.8]]",
+    );
+    let s = parse_str("slot.toml", &uniform, &[]).unwrap();
+    assert_eq!(s.gas.as_ref().unwrap().inlet[0].velocity, Some(0.8));
+    solver_accepts(&s);
 }
