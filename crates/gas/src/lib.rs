@@ -17,7 +17,7 @@
 //!         diameter: 0.008,
 //!         blast_volume: 1.33e-2, // Nm³/s
 //!         temperature: 293.15,
-//!         ramp: Ramp { start: 0.0, duration: 0.2 },
+//!         ramp: Ramp::linear(0.0, 0.2),
 //!     });
 //! let mut gas = GasSolver::new(grid.clone(), GasProps::AIR_20C, bcs).unwrap();
 //! let eps = CellField::filled(&grid, 0.4);
@@ -121,7 +121,8 @@
 //! - **Tuyere** ([`Tuyere`]): a circular opening of diameter D_ty centred on a wall face; the rest
 //!   of the face stays a wall.
 //! - Every inlet has a [`Ramp`]: the velocity is scaled by s(t) = clamp((t − start)/ramp, 0, 1),
-//!   evaluated at tⁿ⁺¹; volume and mass flux scale as s, momentum flux as s².
+//!   or by a piecewise-linear schedule of s, evaluated at tⁿ⁺¹; volume and mass flux scale as s,
+//!   momentum flux as s².
 //!
 //! # The tuyere, smaller or larger than a cell
 //!
