@@ -412,6 +412,19 @@ fn print_gas(g: &GasSetup, d: &Derived) {
             &format!("tuyere {i} u_g"),
             format!("{:.6e} m/s", t.velocity),
         );
+        let ramp = &g.bcs.tuyeres[i].ramp;
+        if !ramp.schedule.is_empty() {
+            line(
+                &format!("tuyere {i} blast"),
+                format!(
+                    "on a schedule of {} points, first blowing at {} s, first at its peak (the \
+                     flow above) at {} s",
+                    ramp.schedule.len(),
+                    ramp.first_on().map_or("never".into(), |t| format!("{t}")),
+                    ramp.first_full()
+                ),
+            );
+        }
         let rf = |rf: Option<f64>| match rf {
             Some(rf) => format!("{rf:.6e}"),
             None => "undefined without gravity".to_owned(),

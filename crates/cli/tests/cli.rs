@@ -400,6 +400,31 @@ fn check_value(stdout: &str, label: &str) -> f64 {
 }
 
 /// `raceway check` prints the tuyere velocity and the raceway factor of the lab slot.
+/// A tuyere on a schedule: `check` gives its peak as the blast volume, and says when it first
+/// blows and first reaches the peak.
+#[test]
+fn check_prints_a_schedule() {
+    let path = root().join("examples/quick-slot-loop.toml");
+    let out = raceway(&["check", path.to_str().unwrap(), "--no-estimate"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("(3.000000e-3 Nm^3/s at 293.15 K)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(
+            "tuyere 0 blast  on a schedule of 20 points, first blowing at 0.3 s, first at its \
+             peak (the flow above) at 1.55 s"
+        ),
+        "{stdout}"
+    );
+}
+
 #[test]
 fn check_prints_the_tuyere_numbers() {
     let path = root().join("tests/scenarios/good/tuyere-slot.toml");
