@@ -8,7 +8,8 @@ mod sweep;
 use clap::{Parser, Subcommand};
 use gas::{BoxFace, FaceBc};
 use progress::Reporter;
-use sim::build::{prepare, Derived, Prepared};
+use sim::build::{prepare, Prepared};
+use sim::derived::Derived;
 use sim::memory;
 use sim::run::{estimate_wall_time, resume, run, Outcome, ResumeOptions, RunError};
 use sim::scenario::{self, GasSetup, Scenario, ScenarioError, Voidage};
@@ -296,7 +297,7 @@ fn check_command(path: &Path, sets: &[String], estimate: bool) -> ExitCode {
     if let Some(path) = &sc.particles.from_checkpoint {
         println!(
             "prepared bed    {path} at t = {:.6e} s (the scenario's inserts and fills are not used)",
-            prepared.system.time()
+            prepared.model.system.time()
         );
     }
     println!("total mass      {:.6e} kg", d.total_mass);

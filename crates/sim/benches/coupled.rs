@@ -37,7 +37,9 @@
 
 use sim::build::prepare;
 use sim::coupling::{Coupling, CouplingParams};
+use sim::model::Model;
 use sim::scenario::parse_str;
+use sim::sources::Sources;
 use std::time::{Duration, Instant};
 
 /// The bed and the box, without `[gas]`.
@@ -112,26 +114,30 @@ fn main() {
             .expect("thread pool");
     }
     let threads = rayon::current_num_threads();
-    if let Ok(path) = std::env::var("RACEWAY_BENCH_CHECKPOINT") {
-        let steps = std::env::var("RACEWAY_BENCH_STEPS")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(800);
-        let path = std::path::Path::new(&path);
-        match std::env::var("RACEWAY_BENCH_GAS_STEPS").ok() {
-            Some(g) => gas_only(path, g.parse().expect("RACEWAY_BENCH_GAS_STEPS: a count")),
-            None => from_checkpoint(path, steps, threads),
-        }
-        return;
+    let Ok(path) = std::env::var("RACEWAY_BENCH_CHECKPOINT") else {
+        return from_a_fresh_bed(threads);
+    };
+    let steps = std::env::var("RACEWAY_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(800);
+    let path = std::path::Path::new(&path);
+    match std::env::var("RACEWAY_BENCH_GAS_STEPS").ok() {
+        Some(g) => gas_only(path, g.parse().expect("RACEWAY_BENCH_GAS_STEPS: a count")),
+        None => from_checkpoint(path, steps, threads),
     }
+}
+
+/// The sequence of the module doc: two beds settled alike, the gas coupled to the second, then
+/// alternating timed chunks.
+fn from_a_fresh_bed(threads: usize) {
     let bed = parse_str("coupled-bench.toml", BED, &[]).unwrap_or_else(|e| panic!("{e}"));
     let with_gas = parse_str("coupled-bench.toml", &format!("{BED}{GAS}"), &[])
         .unwrap_or_else(|e| panic!("{e}"));
     let dem_bed = prepare(&bed).unwrap_or_else(|e| panic!("{e}"));
-    let mut dem_sys = dem_bed.system;
-    let mut sys = prepare(&bed).unwrap_or_else(|e| panic!("{e}")).system;
-    let dt = dem_bed.derived.dt;
-    let tc = dem_bed.derived.contact_time;
+    let (dt, tc) = (dem_bed.derived.dt, dem_bed.derived.contact_time);
+    let mut dem_sys = dem_bed.model.system;
+    let mut sys = prepare(&bed).unwrap_or_else(|e| panic!("{e}")).model.system;
     let n = sys.particles.len();
     println!("coupled bench: {n} particles, {threads} threads, dt = {dt:.3e} s (t_c/50)");
 
@@ -150,7 +156,43 @@ fn main() {
     report_bed(&sys, "settled", settle_steps, t0.elapsed() / 2);
 
     // 2. Couple the gas to the second bed, as `sim::build::prepare` would to a fresh one.
-    let g = with_gas.gas_setup().expect("the scenario has [gas]");
+    let mut model = coupled(&with_gas, sys);
+    let t0 = Instant::now();
+    let mut warmup_steps = 0;
+    while gas_steps(&model).0 < WARMUP_GAS_STEPS {
+        model
+            .step(dt)
+            .unwrap_or_else(|e| panic!("coupled step: {e}"));
+        warmup_steps += 1;
+    }
+    let warmup = Warmup {
+        steps: warmup_steps,
+        wall: t0.elapsed(),
+        gas_steps: gas_steps(&model),
+        unconverged: coupling(&model).unconverged_steps(),
+    };
+    // The DEM-only bed takes as many steps, so that both start the timing from the same state.
+    for _ in 0..warmup_steps {
+        dem_sys.step(dt).expect("DEM-only step diverged");
+    }
+
+    // 3. Alternating chunks.
+    let before = Counters::of(&dem_sys, &model);
+    let (dem, coupled) = alternate(&mut dem_sys, &mut model, dt, STEPS);
+    let after = Counters::of(&dem_sys, &model);
+    report_bed(&dem_sys, "DEM-only bed after timing", STEPS, dem.total);
+    report_bed(
+        &model.system,
+        "coupled bed after timing",
+        STEPS,
+        coupled.total,
+    );
+    print_fresh_table(n, (&dem, &coupled), (&before, &after), &warmup);
+}
+
+/// The gas coupled to a settled bed, blast on at full from the start.
+fn coupled(sc: &sim::scenario::Scenario, mut system: dem::System) -> Model {
+    let g = sc.gas_setup().expect("the scenario has [gas]");
     let solver = gas::GasSolver::with_params(g.grid, g.props, g.bcs, g.params)
         .unwrap_or_else(|e| panic!("{e}"));
     let params = CouplingParams {
@@ -159,47 +201,68 @@ fn main() {
         smoothing: g.smoothing,
         max_unconverged_steps: g.max_unconverged_steps,
         substeps: g.substeps,
-        gravity: with_gas.domain.gravity.into(),
+        gravity: sc.domain.gravity.into(),
     };
-    let mut coupling = Coupling::new(solver, params, &mut sys);
-    let t0 = Instant::now();
-    let mut warmup_steps = 0;
-    while coupling.gas_steps().0 < WARMUP_GAS_STEPS {
-        coupled_step(&mut coupling, &mut sys, dt);
-        warmup_steps += 1;
+    let coupling = Coupling::new(solver, params, &mut system);
+    Model {
+        sources: Sources::new(sc, &system),
+        system,
+        coupling: Some(coupling),
     }
-    let warmup_wall = t0.elapsed();
-    let (warm_gas, warm_sweeps) = coupling.gas_steps();
-    let warm_unconverged = coupling.unconverged_steps();
-    // The DEM-only bed takes as many steps, so that both start the timing from the same state.
-    for _ in 0..warmup_steps {
-        dem_sys.step(dt).expect("DEM-only step diverged");
+}
+
+fn coupling(model: &Model) -> &Coupling {
+    model.coupling.as_ref().expect("a coupled model")
+}
+
+fn gas_steps(model: &Model) -> (u64, u64) {
+    coupling(model).gas_steps()
+}
+
+/// The untimed start of the coupled bed.
+struct Warmup {
+    steps: usize,
+    wall: Duration,
+    gas_steps: (u64, u64),
+    unconverged: u64,
+}
+
+/// The counters a window is measured by: the coupler's clocks (coupling, SOLA), gas steps and
+/// sweeps, unconverged gas steps, and both beds' neighbour builds.
+struct Counters {
+    clocks: [Duration; 2],
+    gas: (u64, u64),
+    unconverged: u64,
+    builds: [u64; 2],
+}
+
+impl Counters {
+    fn of(dem_sys: &dem::System, model: &Model) -> Self {
+        let c = coupling(model);
+        Counters {
+            clocks: c.timing(),
+            gas: c.gas_steps(),
+            unconverged: c.unconverged_steps(),
+            builds: [dem_sys.neighbour_builds(), model.system.neighbour_builds()],
+        }
     }
+}
 
-    // 3. Alternating chunks.
-    let before = coupling.timing();
-    let builds0 = [dem_sys.neighbour_builds(), sys.neighbour_builds()];
-    let (gas0, sweeps0) = coupling.gas_steps();
-    let unconverged0 = coupling.unconverged_steps();
-    let (dem, coupled) = alternate(&mut dem_sys, &mut sys, &mut coupling, dt, STEPS);
-    let after = coupling.timing();
-    let builds = [
-        dem_sys.neighbour_builds() - builds0[0],
-        sys.neighbour_builds() - builds0[1],
-    ];
-    let (gas1, sweeps1) = coupling.gas_steps();
-    let unconverged = coupling.unconverged_steps() - unconverged0;
-    report_bed(&dem_sys, "DEM-only bed after timing", STEPS, dem.total);
-    report_bed(&sys, "coupled bed after timing", STEPS, coupled.total);
-
-    let coupling_s = (after[0] - before[0]).as_secs_f64();
-    let sola_s = (after[1] - before[1]).as_secs_f64();
+/// The table of [`from_a_fresh_bed`].
+fn print_fresh_table(
+    n: usize,
+    (dem, coupled): (&Timed, &Timed),
+    (before, after): (&Counters, &Counters),
+    warmup: &Warmup,
+) {
+    let coupling_s = (after.clocks[0] - before.clocks[0]).as_secs_f64();
+    let sola_s = (after.clocks[1] - before.clocks[1]).as_secs_f64();
     let total_s = coupled.total.as_secs_f64();
     let dem_s = total_s - coupling_s - sola_s;
-    let gas_steps = gas1 - gas0;
+    let gas_steps = after.gas.0 - before.gas.0;
     let per_gas = |x: f64| x / gas_steps.max(1) as f64;
     let rate = |steps: usize, d: Duration| (n * steps) as f64 / d.as_secs_f64();
-
+    let share = |x: f64| format!("{x:.3} ({:.1} %)", 100.0 * x / total_s);
     println!();
     println!("| quantity                                   | value |");
     println!("|--------------------------------------------|-------|");
@@ -219,16 +282,16 @@ fn main() {
     );
     println!("| coupled wall time, s                        | {total_s:.3} |");
     println!(
-        "|   DEM                                       | {dem_s:.3} ({:.1} %) |",
-        100.0 * dem_s / total_s
+        "|   DEM                                       | {} |",
+        share(dem_s)
     );
     println!(
-        "|   coupling (void fraction + drag + forces)  | {coupling_s:.3} ({:.1} %) |",
-        100.0 * coupling_s / total_s
+        "|   coupling (void fraction + drag + forces)  | {} |",
+        share(coupling_s)
     );
     println!(
-        "|   SOLA                                      | {sola_s:.3} ({:.1} %) |",
-        100.0 * sola_s / total_s
+        "|   SOLA                                      | {} |",
+        share(sola_s)
     );
     println!(
         "| (coupling + SOLA) / total                   | {:.3} |",
@@ -241,7 +304,7 @@ fn main() {
     );
     println!(
         "| pressure sweeps per gas step                | {:.1} |",
-        per_gas((sweeps1 - sweeps0) as f64)
+        per_gas((after.gas.1 - before.gas.1) as f64)
     );
     println!(
         "| wall time per gas step: coupling, SOLA, ms  | {:.3}, {:.3} |",
@@ -252,13 +315,20 @@ fn main() {
     // dearer than a DEM-only step on the quiet bed, without any cost of the coupling itself.
     println!(
         "| neighbour builds in the window: DEM-only, coupled | {}, {} |",
-        builds[0], builds[1]
+        after.builds[0] - before.builds[0],
+        after.builds[1] - before.builds[1]
     );
-    println!("| unconverged gas steps in the window         | {unconverged} |");
     println!(
-        "| warm-up (untimed): DEM steps, gas steps     | {warmup_steps}, {warm_gas} ({:.2} s, {:.0} sweeps per gas step, {warm_unconverged} unconverged) |",
-        warmup_wall.as_secs_f64(),
-        warm_sweeps as f64 / warm_gas.max(1) as f64
+        "| unconverged gas steps in the window         | {} |",
+        after.unconverged - before.unconverged
+    );
+    let (warm_gas, warm_sweeps) = warmup.gas_steps;
+    println!(
+        "| warm-up (untimed): DEM steps, gas steps     | {}, {warm_gas} ({:.2} s, {:.0} sweeps per gas step, {} unconverged) |",
+        warmup.steps,
+        warmup.wall.as_secs_f64(),
+        warm_sweeps as f64 / warm_gas.max(1) as f64,
+        warmup.unconverged
     );
 }
 
@@ -288,39 +358,33 @@ fn from_checkpoint(path: &std::path::Path, steps: usize, threads: usize) {
 
 /// One window of [`from_checkpoint`]; prints its table and returns coupled / DEM-only.
 fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
-    let ck = sim::checkpoint::read(path, true).unwrap_or_else(|e| panic!("{e}"));
-    let mut coupling = ck
-        .coupling
-        .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
-    let (mut config, dt) = (ck.run.config, ck.run.derived.dt);
+    let (mut model, dt) = coupled_checkpoint(path);
     if let Some(f) = std::env::var("RACEWAY_SKIN")
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
     {
-        config.skin = f * 2.0 * ck.system.particles().max_radius();
+        let mut config = model.system.config().clone();
+        config.skin = f * 2.0 * model.system.particles.max_radius();
+        model.system = dem::System::from_state(config, model.system.state());
     }
-    numerics_from_env(&mut coupling);
-    let mut dem_sys: dem::System = dem::System::from_state(config.clone(), ck.system.clone());
-    let mut sys: dem::System = dem::System::from_state(config, ck.system);
-    let n = sys.particles.len();
+    let config = model.system.config().clone();
+    let mut dem_sys = dem::System::from_state(config, model.system.state());
+    let n = model.system.particles.len();
     dem_sys.set_external_forces(&vec![glam::DVec3::ZERO; n]);
     println!(
         "coupled bench from {} at t = {:.4} s: {n} particles, {threads} threads, dt = {dt:.3e} s, \
          {} gas cells",
         path.display(),
-        sys.time(),
-        coupling.gas().grid().num_cells()
+        model.system.time(),
+        coupling(&model).gas().grid().num_cells()
     );
-    let before = coupling.timing();
-    let builds0 = [dem_sys.neighbour_builds(), sys.neighbour_builds()];
-    let (gas0, sweeps0) = coupling.gas_steps();
-    let (dem, coupled) = alternate(&mut dem_sys, &mut sys, &mut coupling, dt, steps);
-    let after = coupling.timing();
-    let (gas1, sweeps1) = coupling.gas_steps();
-    let coupling_s = (after[0] - before[0]).as_secs_f64();
-    let sola_s = (after[1] - before[1]).as_secs_f64();
+    let before = Counters::of(&dem_sys, &model);
+    let (dem, coupled) = alternate(&mut dem_sys, &mut model, dt, steps);
+    let after = Counters::of(&dem_sys, &model);
+    let coupling_s = (after.clocks[0] - before.clocks[0]).as_secs_f64();
+    let sola_s = (after.clocks[1] - before.clocks[1]).as_secs_f64();
     let total_s = coupled.total.as_secs_f64();
-    let gas_steps = (gas1 - gas0).max(1);
+    let gas_steps = (after.gas.0 - before.gas.0).max(1);
     let rate = |d: Duration| (n * steps) as f64 / d.as_secs_f64();
     println!();
     println!("| quantity | value |");
@@ -348,14 +412,27 @@ fn window(path: &std::path::Path, steps: usize, threads: usize) -> f64 {
     println!(
         "| DEM steps per gas step; sweeps per gas step | {:.2}; {:.1} |",
         steps as f64 / gas_steps as f64,
-        (sweeps1 - sweeps0) as f64 / gas_steps as f64
+        (after.gas.1 - before.gas.1) as f64 / gas_steps as f64
     );
     println!(
         "| neighbour builds: DEM-only, coupled | {}, {} |",
-        dem_sys.neighbour_builds() - builds0[0],
-        sys.neighbour_builds() - builds0[1]
+        after.builds[0] - before.builds[0],
+        after.builds[1] - before.builds[1]
     );
     ratio
+}
+
+/// The model of a coupled run's checkpoint, with `RACEWAY_COURANT` and `RACEWAY_SUBSTEPS`
+/// applied, and the run's Δt.
+fn coupled_checkpoint(path: &std::path::Path) -> (Model, f64) {
+    let ck = sim::checkpoint::read(path, true).unwrap_or_else(|e| panic!("{e}"));
+    let mut model = Model::from_state(ck.model);
+    let coupling = model
+        .coupling
+        .as_mut()
+        .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
+    numerics_from_env(coupling);
+    (model, ck.run.derived.dt)
 }
 
 /// `RACEWAY_COURANT` and `RACEWAY_SUBSTEPS`, where set, replace the checkpoint's.
@@ -391,13 +468,15 @@ fn gas_only(path: &std::path::Path, gas_steps: u64) {
         .and_then(|s| s.parse().ok())
         .unwrap_or(5)
         .max(1);
-    let ck = sim::checkpoint::read(path, true).unwrap_or_else(|e| panic!("{e}"));
-    let mut coupling = ck
-        .coupling
-        .unwrap_or_else(|| panic!("{}: not a checkpoint of a run with gas", path.display()));
-    numerics_from_env(&mut coupling);
-    let dt = ck.run.derived.dt;
-    let mut sys: dem::System = dem::System::from_state(ck.run.config, ck.system);
+    let (model, dt) = coupled_checkpoint(path);
+    let Model {
+        system: mut sys,
+        coupling: Some(mut coupling),
+        ..
+    } = model
+    else {
+        unreachable!("coupled_checkpoint returns a coupled model")
+    };
     println!(
         "gas steps from {} at t = {:.4} s, particles held still: {} particles, {} threads, {} gas \
          cells",
@@ -443,8 +522,7 @@ fn gas_only(path: &std::path::Path, gas_steps: u64) {
 /// drift in the machine's load hits both alike.
 fn alternate(
     dem_sys: &mut dem::System,
-    sys: &mut dem::System,
-    coupling: &mut Coupling,
+    model: &mut Model,
     dt: f64,
     steps: usize,
 ) -> (Timed, Timed) {
@@ -459,17 +537,13 @@ fn alternate(
         });
         coupled.time(chunk, || {
             for _ in 0..chunk {
-                coupled_step(coupling, sys, dt);
+                model
+                    .step(dt)
+                    .unwrap_or_else(|e| panic!("coupled step: {e}"));
             }
         });
     }
     (dem, coupled)
-}
-
-/// One coupled DEM step, as `raceway run` takes it.
-fn coupled_step(c: &mut Coupling, sys: &mut dem::System, dt: f64) {
-    c.before_dem_step(sys, dt).unwrap_or_else(|e| panic!("{e}"));
-    sys.step(dt).unwrap_or_else(|e| panic!("coupled step: {e}"));
 }
 
 /// Wall time of a measurement taken in chunks.

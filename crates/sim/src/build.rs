@@ -3,12 +3,13 @@
 
 use crate::checkpoint;
 use crate::coupling::{initial_bed_voidage, Coupling, CouplingParams, FixedBed, InitialVoidage};
+use crate::derived::{blast_numbers, Derived};
 use crate::fill::fill_region;
-use crate::scenario::{Face, Scenario, ScenarioError, Voidage};
+use crate::model::Model;
+use crate::scenario::{Face, GasSetup, Scenario, ScenarioError, Voidage};
 use crate::sources::Sources;
 use dem::{Config, NewParticle, System, SystemState};
 use glam::DVec3;
-use serde::Serialize;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -19,120 +20,76 @@ pub const MAX_DT_OF_CONTACT: f64 = 0.1;
 /// Verlet skin as a fraction of the largest diameter.
 pub const SKIN_OF_DIAMETER: f64 = 0.1;
 
-/// Numbers derived from a scenario, printed by `raceway check` and kept in `summary.json`.
-#[derive(Debug, Clone, Serialize, serde::Deserialize)]
-pub struct Derived {
-    pub particles: usize,
-    /// Shortest contact duration t_c, particle–particle or particle–wall, s.
-    pub contact_time: f64,
-    pub dt: f64,
-    pub dt_over_contact_time: f64,
-    pub steps: u64,
-    pub skin: f64,
-    pub solid_volume: f64,
-    pub total_mass: f64,
-    /// Gas cells along x, y, z and their size, m (with `[gas]`).
-    pub gas_cells: Option<[usize; 3]>,
-    pub gas_cell_size: Option<[f64; 3]>,
-    /// The voidage of each `[[fixed_bed]]`, `"initial"` resolved.
-    #[serde(default)]
-    pub fixed_bed_voidage: Vec<f64>,
-    /// What each tuyere delivers at full blast, in the gas crate's tuyere order.
-    #[serde(default)]
-    pub tuyeres: Vec<TuyereNumbers>,
-    /// When every inlet is at full blast (the latest `start + ramp`), s; `None` without gas.
-    #[serde(default)]
-    pub full_blast: Option<f64>,
-    /// The settling margin after full blast before the default efficiency and analysis windows
-    /// open, s (`output.efficiency_margin` with its default).
-    #[serde(default)]
-    pub efficiency_margin: f64,
-}
-
-/// The blast numbers of `sc`: each tuyere's, when all inlets are at full blast, and the margin
-/// after it.
-fn blast_numbers(sc: &Scenario) -> (Vec<TuyereNumbers>, Option<f64>, f64) {
-    let tuyeres = sc
-        .gas_setup()
-        .map_or_else(Vec::new, |g| tuyere_numbers(sc, &g));
-    let full_blast = sc.full_blast();
-    let margin = sc
-        .output
-        .efficiency_margin
-        .unwrap_or(crate::efficiency::DEFAULT_MARGIN);
-    (tuyeres, full_blast, margin)
-}
-
-/// A tuyere's numbers at full blast: the flow, the velocity and the raceway factor
-/// RF = ρ_g u_g²/(ρ_p g d_p) with each of the two particle diameters.
-#[derive(Debug, Clone, Serialize, serde::Deserialize)]
-pub struct TuyereNumbers {
-    pub face: String,
-    pub center: [f64; 3],
-    /// D_T, m.
-    pub diameter: f64,
-    /// Nm³/s.
-    pub blast_volume: f64,
-    /// K.
-    pub temperature: f64,
-    /// m³/s at the blast temperature.
-    pub actual_volume_flow: f64,
-    /// u_g, m/s.
-    pub velocity: f64,
-    /// RF with the DEM diameter (what `raceway check` prints); `None` without gravity.
-    pub raceway_factor: Option<f64>,
-    /// RF with the drag diameter, the real particles' size; `None` without gravity.
-    pub raceway_factor_drag: Option<f64>,
-    /// The DEM and drag diameters that went into the two, m.
-    pub dem_diameter: f64,
-    pub drag_diameter: f64,
-    /// When this tuyere is at full blast, s.
-    pub full_blast: f64,
-}
-
-/// The numbers of each tuyere of `g`.
-fn tuyere_numbers(sc: &Scenario, g: &crate::scenario::GasSetup) -> Vec<TuyereNumbers> {
-    let g_abs = sc.domain.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let rf = |u: f64, d: f64| {
-        (g_abs > 0.0)
-            .then(|| gas::raceway_factor(g.props.density, u, sc.particles.density, g_abs, d))
-    };
-    g.bcs
-        .tuyeres
-        .iter()
-        .map(|t| {
-            let flow = t.flow();
-            TuyereNumbers {
-                face: t.face.to_string(),
-                center: t.center,
-                diameter: t.diameter,
-                blast_volume: t.blast_volume,
-                temperature: t.temperature,
-                actual_volume_flow: flow.actual_volume_flow,
-                velocity: flow.velocity,
-                raceway_factor: rf(flow.velocity, sc.particles.diameter),
-                raceway_factor_drag: rf(flow.velocity, g.drag_diameter),
-                dem_diameter: sc.particles.diameter,
-                drag_diameter: g.drag_diameter,
-                full_blast: t.ramp.first_full(),
-            }
-        })
-        .collect()
-}
-
-/// A model ready to run: the particles, and the gas coupled to them if the scenario has one.
+/// A model ready to run, with what the run needs to know of it.
 pub struct Prepared {
-    pub system: System,
-    pub coupling: Option<Coupling>,
+    pub model: Model,
     /// Probe names and positions, in file order.
     pub probes: Vec<(String, [f64; 3])>,
     pub derived: Derived,
-    /// The discharges, feeds and consumes.
-    pub sources: Sources,
 }
 
-/// Builds the DEM model. Errors name the scenario key at fault.
+/// Builds the model. Errors name the scenario key at fault.
 pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
+    let (mut system, dmax) = particle_system(sc)?;
+    let n = system.particles.len();
+    let (solid_volume, total_mass) = {
+        let p = &system.particles;
+        let v: f64 = p.radius.iter().map(|&r| 4.0 / 3.0 * PI * r * r * r).sum();
+        (v, p.mass.iter().sum::<f64>())
+    };
+    let (tc, dt) = time_step(sc, &system)?;
+    // The last step ends within half a step of end_time, where the last scheduled row falls. A
+    // prepared bed starts at its own time and step count.
+    let (t0, steps0) = (system.time(), system.steps());
+    if sc.run.end_time <= t0 {
+        return Err(sc.error(
+            "run.end_time",
+            format!(
+                "{} s is not after the prepared bed's time, {t0} s",
+                sc.run.end_time
+            ),
+        ));
+    }
+    let steps = last_step((t0, steps0), sc.run.end_time, dt);
+    let setup = sc.gas_setup();
+    let (gas_cells, gas_cell_size) = match &setup {
+        Some(g) => (Some(g.grid.n), Some(g.grid.dx)),
+        None => (None, None),
+    };
+    let (tuyeres, full_blast, efficiency_margin) = blast_numbers(sc, setup.as_ref());
+    let gas = match setup {
+        Some(g) => coupled_gas(sc, g, &mut system)?,
+        None => CoupledGas::default(),
+    };
+    let sources = Sources::new(sc, &system);
+    Ok(Prepared {
+        model: Model {
+            system,
+            coupling: gas.coupling,
+            sources,
+        },
+        probes: gas.probes,
+        derived: Derived {
+            particles: n,
+            contact_time: tc,
+            dt,
+            dt_over_contact_time: dt / tc,
+            steps,
+            skin: SKIN_OF_DIAMETER * dmax,
+            solid_volume,
+            total_mass,
+            gas_cells,
+            gas_cell_size,
+            fixed_bed_voidage: gas.fixed_bed_voidage,
+            tuyeres,
+            full_blast,
+            efficiency_margin,
+        },
+    })
+}
+
+/// The particles' system, from the fill or a prepared bed, with the largest diameter.
+fn particle_system(sc: &Scenario) -> Result<(System, f64), ScenarioError> {
     let bed = prepared_bed(sc)?;
     let particles = match bed {
         Some(_) => Vec::new(),
@@ -162,7 +119,7 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
             .map_or(SKIN_OF_DIAMETER * dmax, |(_, skin)| *skin),
         frozen: sc.particles.frozen,
     };
-    let mut system = match bed {
+    let system = match bed {
         Some((state, _)) => {
             let system = System::from_state(config, state);
             check_bed_fits(sc, &system)?;
@@ -178,12 +135,11 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
             )
         })?,
     };
-    let n = system.particles.len();
-    let (solid_volume, total_mass) = {
-        let p = &system.particles;
-        let v: f64 = p.radius.iter().map(|&r| 4.0 / 3.0 * PI * r * r * r).sum();
-        (v, p.mass.iter().sum::<f64>())
-    };
+    Ok((system, dmax))
+}
+
+/// The shortest contact time t_c and the time step: `run.dt`, at most t_c/10, else t_c/50.
+fn time_step(sc: &Scenario, system: &System) -> Result<(f64, f64), ScenarioError> {
     // The feeds' particles are not there yet, but the step must resolve their contacts too.
     let lightest_fed = sc
         .feeds
@@ -209,75 +165,43 @@ pub fn prepare(sc: &Scenario) -> Result<Prepared, ScenarioError> {
         }
         Some(dt) => dt,
     };
-    // The last step ends within half a step of end_time, where the last scheduled row falls. A
-    // prepared bed starts at its own time and step count.
-    let (t0, steps0) = (system.time(), system.steps());
-    if sc.run.end_time <= t0 {
-        return Err(sc.error(
-            "run.end_time",
-            format!(
-                "{} s is not after the prepared bed's time, {t0} s",
-                sc.run.end_time
-            ),
-        ));
-    }
-    let steps = last_step((t0, steps0), sc.run.end_time, dt);
-    let setup = sc.gas_setup();
-    let (gas_cells, gas_cell_size) = match &setup {
-        Some(g) => (Some(g.grid.n), Some(g.grid.dx)),
-        None => (None, None),
+    Ok((tc, dt))
+}
+
+/// The gas of a scenario, coupled to its particles.
+#[derive(Default)]
+struct CoupledGas {
+    coupling: Option<Coupling>,
+    /// Probe names and positions, in file order.
+    probes: Vec<(String, [f64; 3])>,
+    /// The voidage of each fixed bed as placed.
+    fixed_bed_voidage: Vec<f64>,
+}
+
+/// The gas solver of `g` and its coupling to `system`, with the fixed beds.
+fn coupled_gas(
+    sc: &Scenario,
+    g: GasSetup,
+    system: &mut System,
+) -> Result<CoupledGas, ScenarioError> {
+    let grid = g.grid.clone();
+    let solver = gas::GasSolver::with_params(g.grid, g.props, g.bcs, g.params)
+        .map_err(|e| sc.error("gas", e.to_string()))?;
+    let params = CouplingParams {
+        drag_diameter: g.drag_diameter,
+        min_voidage: g.min_voidage,
+        smoothing: g.smoothing,
+        max_unconverged_steps: g.max_unconverged_steps,
+        substeps: g.substeps,
+        gravity: sc.domain.gravity.into(),
     };
-    let (tuyeres, full_blast, efficiency_margin) = blast_numbers(sc);
-    let mut probes = Vec::new();
-    let mut fixed_bed_voidage = Vec::new();
-    let coupling = match setup {
-        None => None,
-        Some(g) => {
-            let grid = g.grid.clone();
-            let solver = gas::GasSolver::with_params(g.grid, g.props, g.bcs, g.params)
-                .map_err(|e| sc.error("gas", e.to_string()))?;
-            probes = g.probes;
-            let params = CouplingParams {
-                drag_diameter: g.drag_diameter,
-                min_voidage: g.min_voidage,
-                smoothing: g.smoothing,
-                max_unconverged_steps: g.max_unconverged_steps,
-                substeps: g.substeps,
-                gravity: sc.domain.gravity.into(),
-            };
-            let (beds, pending) = fixed_beds(sc, &grid, &system)?;
-            fixed_bed_voidage = beds.iter().map(|b| b.voidage).collect();
-            Some(Coupling::with_fixed_beds(
-                solver,
-                params,
-                &beds,
-                pending,
-                &mut system,
-            ))
-        }
-    };
-    let sources = Sources::new(sc, &system);
-    Ok(Prepared {
-        system,
-        coupling,
-        probes,
-        derived: Derived {
-            particles: n,
-            contact_time: tc,
-            dt,
-            dt_over_contact_time: dt / tc,
-            steps,
-            skin: SKIN_OF_DIAMETER * dmax,
-            solid_volume,
-            total_mass,
-            gas_cells,
-            gas_cell_size,
-            fixed_bed_voidage,
-            tuyeres,
-            full_blast,
-            efficiency_margin,
-        },
-        sources,
+    let (beds, pending) = fixed_beds(sc, &grid, system)?;
+    Ok(CoupledGas {
+        fixed_bed_voidage: beds.iter().map(|b| b.voidage).collect(),
+        coupling: Some(Coupling::with_fixed_beds(
+            solver, params, &beds, pending, system,
+        )),
+        probes: g.probes,
     })
 }
 

@@ -2,9 +2,9 @@
 //!
 //! A checkpoint is `MAGIC`, the format (u32, little-endian), the identity of the build that wrote
 //! it (u16 length, then UTF-8: [`build`]), the body's length (u64) and its CRC-32 (u32), then a
-//! postcard body: the scenario text (overrides applied) and its file, the DEM state with its contact
-//! springs, the coupling with the gas solver, and the run loop's own state (schedules, file
-//! positions, sources, recorders). It is written to a temporary name and renamed, so a stop while
+//! postcard body: the scenario text (overrides applied) and its file, the model's state (the DEM
+//! state with its contact springs, the DEM configuration, the coupling with the gas solver, the
+//! sources), and the run loop's own state (schedules, file positions, recorders). It is written to a temporary name and renamed, so a stop while
 //! writing leaves the previous checkpoint intact; the length and checksum refuse a file damaged or
 //! changed after it was written, which the decoder alone could read as valid nonsense.
 //!
@@ -17,7 +17,7 @@
 //!   once serves later versions.
 //! - The engines know nothing of files: what changed between formats is decoded here.
 
-use crate::coupling::Coupling;
+use crate::model::{ModelState, ModelStateRef};
 use crate::output::WritersState;
 use dem::{Energy, SystemState};
 use serde::{Deserialize, Serialize};
@@ -28,13 +28,14 @@ use std::sync::OnceLock;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 11;
+pub const FORMAT: u32 = 12;
 /// The oldest format whose particles are read as a prepared bed. Format 4's neighbour lists
 /// carry no per-particle half-skins.
 const OLDEST_BED_FORMAT: u32 = 5;
 /// From format 10 the header holds the body's length and checksum; from 11 the build identity,
 /// which before lay at the start of the body.
 const FIRST_FORMAT_WITH_CHECKSUM: u32 = 10;
+const FIRST_FORMAT_WITH_BUILD: u32 = 11;
 /// Name of the checkpoint in a run directory.
 pub const FILE: &str = "checkpoint.bin";
 
@@ -61,8 +62,7 @@ pub struct Checkpoint {
     /// The scenario as parsed (overrides applied) and the file it came from.
     pub scenario_text: String,
     pub scenario_file: String,
-    pub system: SystemState,
-    pub coupling: Option<Coupling>,
+    pub model: ModelState,
     pub run: LoopState,
 }
 
@@ -72,8 +72,7 @@ pub struct Checkpoint {
 pub struct CheckpointRef<'a> {
     pub scenario_text: &'a str,
     pub scenario_file: &'a str,
-    pub system: SystemState,
-    pub coupling: Option<&'a Coupling>,
+    pub model: ModelStateRef<'a>,
     pub run: &'a LoopState,
 }
 
@@ -91,11 +90,8 @@ pub struct LoopState {
     pub particle_steps: f64,
     pub stepping_seconds: f64,
     pub wall_seconds: f64,
-    /// The DEM configuration (box, walls, laws, skin) and the derived numbers (Δt) of the run.
-    pub config: dem::Config,
-    pub derived: crate::build::Derived,
-    /// Budgets and latest batches of the discharges, feeds and consumes.
-    pub sources: crate::sources::Sources,
+    /// The derived numbers (Δt, the last step) of the run.
+    pub derived: crate::derived::Derived,
     /// The ledger at the ends of the efficiency window, where passed.
     pub efficiency: crate::efficiency::Recorder,
     pub start: RunStart,
@@ -242,7 +238,7 @@ fn parts<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parts<'a>, CheckpointError>
         at += n;
         Ok(field)
     };
-    let build = if format == FORMAT {
+    let build = if format >= FIRST_FORMAT_WITH_BUILD {
         let len = u16::from_le_bytes(take(2)?.try_into().expect("2 bytes"));
         let id = std::str::from_utf8(take(len as usize)?)
             .map_err(|_| corrupt("its build identity is not text".into()))?;
@@ -287,8 +283,8 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
         return Err(CheckpointError::Build { path, found });
     }
     let ck: Checkpoint = postcard::from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
-    ck.system.check().map_err(corrupt)?;
-    if let Some(c) = &ck.coupling {
+    ck.model.system.check().map_err(corrupt)?;
+    if let Some(c) = &ck.model.coupling {
         c.check().map_err(corrupt)?;
     }
     Ok(ck)
@@ -296,12 +292,13 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
 
 /// The particles of a checkpoint of any format since 5 and the Verlet skin they were run with:
 /// a prepared bed that another scenario starts from (`particles.from_checkpoint`). Before
-/// format 11 the body began with the writer's version string.
+/// format 11 the body began with the writer's version string; format 12 moved the DEM
+/// configuration and the sources from the loop's state to the model's, after the particles.
 pub fn read_bed(path: &Path) -> Result<(SystemState, f64), CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
     let parts = parts(path, &bytes)?;
-    let system = if parts.format == FORMAT {
+    let system = if parts.format >= FIRST_FORMAT_WITH_BUILD {
         let (bed, _): ((String, String, SystemState), _) =
             postcard::take_from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
         bed.2
@@ -351,9 +348,9 @@ mod tests {
     }
 
     /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
-    /// 10 (checksum, version string first) and 11 (build in the header), with whatever followed
-    /// the particles left unread; a resume of the older two is refused as older, and format 4
-    /// is not read at all.
+    /// 10 (checksum, version string first), 11 and 12 (build in the header), with whatever
+    /// followed the particles left unread; a resume of the older ones is refused as older, and
+    /// format 4 is not read at all.
     #[test]
     fn beds_are_read_from_every_format_since_5() {
         let sys = bed();
@@ -398,6 +395,7 @@ mod tests {
             (9, file(9, None, &old_body, false)),
             (10, file(10, None, &old_body, true)),
             (11, file(11, Some(build()), &new_body, true)),
+            (12, file(12, Some(build()), &new_body, true)),
         ] {
             std::fs::write(&path, &bytes).unwrap();
             let (back, skin) = read_bed(&path).unwrap_or_else(|e| panic!("format {format}: {e}"));

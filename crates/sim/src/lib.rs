@@ -4,9 +4,11 @@
 pub mod build;
 pub mod checkpoint;
 pub mod coupling;
+pub mod derived;
 pub mod efficiency;
 pub mod fill;
 pub mod memory;
+pub mod model;
 pub mod output;
 pub mod raceway;
 pub mod run;

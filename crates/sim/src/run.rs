@@ -1,13 +1,14 @@
 //! The simulation: owns the clock, the output schedules and the stop criteria around the model.
 
-use crate::build::{Derived, Prepared};
+use crate::build::Prepared;
 use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState, RunStart};
 use crate::coupling::{Coupling, GasFailure};
+use crate::derived::Derived;
 use crate::efficiency::Recorder;
+use crate::model::{Model, StepError};
 use crate::output::{write_json, OutputError, RowSummary, Writers};
 use crate::raceway;
 use crate::scenario::{Scenario, ScenarioError};
-use crate::sources::Sources;
 use dem::{Divergence, Energy};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -61,6 +62,15 @@ impl std::fmt::Display for RunError {
 }
 
 impl std::error::Error for RunError {}
+
+impl From<StepError> for RunError {
+    fn from(e: StepError) -> Self {
+        match e {
+            StepError::Gas(g) => RunError::Gas(g),
+            StepError::Diverged(d) => RunError::Diverged(d),
+        }
+    }
+}
 
 impl From<OutputError> for RunError {
     fn from(e: OutputError) -> Self {
@@ -155,9 +165,7 @@ mod tests {
 /// continues one from its checkpoint; both then drive it with the same loop.
 struct Simulation {
     sc: Scenario,
-    system: dem::System,
-    coupling: Option<Coupling>,
-    sources: Sources,
+    model: Model,
     derived: Derived,
     out: PathBuf,
     writers: Writers,
@@ -186,28 +194,24 @@ pub fn run(
     stop: &AtomicBool,
 ) -> Result<Outcome, RunError> {
     let Prepared {
-        system,
-        coupling,
+        model,
         probes,
         derived,
-        sources,
     } = prepared;
     let writers = Writers::create(
         out,
         &sc.output.track,
         &probes,
         sc.output.snapshot_interval > 0.0,
-        coupling.is_some(),
-        (followed_raceway(sc, coupling.as_ref()), scheduled(sc)),
+        model.coupling.is_some(),
+        (followed_raceway(sc, model.coupling.as_ref()), scheduled(sc)),
     )?;
     let o = &sc.output;
     let sim = Simulation {
-        initial: system.energy(),
-        start: RunStart::of(&system),
+        initial: model.system.energy(),
+        start: RunStart::of(&model.system),
         sc: sc.clone(),
-        system,
-        coupling,
-        sources,
+        model,
         derived,
         out: out.to_path_buf(),
         writers,
@@ -258,14 +262,14 @@ pub fn resume(
         }
         sc.run.end_time = t;
     }
-    let system = dem::System::from_state(state.config, ck.system);
-    if sc.run.end_time <= system.time() {
+    let model = Model::from_state(ck.model);
+    if sc.run.end_time <= model.system.time() {
         return Err(RunError::Scenario(sc.error(
             "run.end_time",
             format!(
                 "{} s is not after the checkpoint at t = {} s; pass --end-time to run further",
                 sc.run.end_time,
-                system.time()
+                model.system.time()
             ),
         )));
     }
@@ -278,9 +282,12 @@ pub fn resume(
         dir,
         &sc.output.track,
         &probes,
-        ck.coupling.is_some(),
-        (followed_raceway(&sc, ck.coupling.as_ref()), scheduled(&sc)),
-        (&state.writers, system.time()),
+        model.coupling.is_some(),
+        (
+            followed_raceway(&sc, model.coupling.as_ref()),
+            scheduled(&sc),
+        ),
+        (&state.writers, model.system.time()),
     )?;
     let o = &sc.output;
     let at = |interval: f64, next: f64| Schedule::new(interval).map(|s| Schedule { next, ..s });
@@ -290,9 +297,7 @@ pub fn resume(
         snaps: at(o.snapshot_interval, state.next[2]),
         checkpoints: at(o.checkpoint_interval, state.next[3]),
         sc: sc.clone(),
-        system,
-        coupling: ck.coupling,
-        sources: state.sources,
+        model,
         derived,
         out: dir.to_path_buf(),
         writers,
@@ -318,45 +323,48 @@ impl Simulation {
         let started = Instant::now();
         let mut last_report = Instant::now();
         let mut failure = None;
-        let (t_started, mut latest) = (self.system.time(), RowSummary::default());
+        let (t_started, mut latest) = (self.model.system.time(), RowSummary::default());
         let probe = self.sc.probes.first().map(|p| p.name.clone());
         loop {
-            let t = self.system.time();
-            self.efficiency
-                .observe(&self.sc, (&self.system, self.coupling.as_ref()), dt);
+            let t = self.model.system.time();
+            self.efficiency.observe(
+                &self.sc,
+                (&self.model.system, self.model.coupling.as_ref()),
+                dt,
+            );
             if self.series.due(t, dt) {
-                let e = self.system.energy();
-                latest = self
-                    .writers
-                    .series_row(&self.system, &e, self.coupling.as_ref())?;
-                self.last_row = Some(self.system.steps());
+                let e = self.model.system.energy();
+                latest = self.writers.series_row(
+                    &self.model.system,
+                    &e,
+                    self.model.coupling.as_ref(),
+                )?;
+                self.last_row = Some(self.model.system.steps());
             }
             if self.tracks.due(t, dt) {
-                self.writers.track_rows(&self.system)?;
+                self.writers.track_rows(&self.model.system)?;
             }
             if self.snaps.as_mut().is_some_and(|s| s.due(t, dt)) {
                 self.writers
-                    .snapshot(&self.system, self.coupling.as_ref())?;
+                    .snapshot(&self.model.system, self.model.coupling.as_ref())?;
             }
             if self.checkpoints.as_mut().is_some_and(|s| s.due(t, dt)) {
                 self.checkpoint(started)?;
             }
-            if self.system.steps() >= self.derived.steps {
+            if self.model.system.steps() >= self.derived.steps {
                 break;
             }
             if stop.load(Ordering::Relaxed) {
                 failure = Some(RunError::Interrupted(t));
                 break;
             }
-            let n = self.system.particles.len() as f64;
+            let n = self.model.system.particles.len() as f64;
             let t0 = Instant::now();
-            self.sources
-                .before_dem_step(&mut self.system, dt, self.coupling.as_ref());
-            let result = advance(&mut self.system, self.coupling.as_mut(), dt);
+            let result = self.model.step(dt);
             self.stepping += t0.elapsed();
             self.particle_steps += n;
             if let Err(e) = result {
-                failure = Some(e);
+                failure = Some(e.into());
                 break;
             }
             if last_report.elapsed() > Duration::from_millis(200) {
@@ -369,22 +377,23 @@ impl Simulation {
         if matches!(failure, None | Some(RunError::Interrupted(_))) {
             self.checkpoint(started)?;
         }
-        if self.last_row != Some(self.system.steps()) {
-            let e = self.system.energy();
+        if self.last_row != Some(self.model.system.steps()) {
+            let e = self.model.system.energy();
             self.writers
-                .series_row(&self.system, &e, self.coupling.as_ref())?;
+                .series_row(&self.model.system, &e, self.model.coupling.as_ref())?;
         }
         self.writers.flush()?;
         let (coupling_seconds, sola_seconds) = self
+            .model
             .coupling
             .as_ref()
             .map_or((0.0, 0.0), |c| c.timing().map(|d| d.as_secs_f64()).into());
         let outcome = Outcome {
-            steps: self.system.steps() - self.start.steps,
+            steps: self.model.system.steps() - self.start.steps,
             wall_seconds: self.earlier_wall + started.elapsed().as_secs_f64(),
             particle_steps_per_second: self.particle_steps / self.stepping.as_secs_f64().max(1e-12),
             initial: self.initial,
-            last: self.system.energy(),
+            last: self.model.system.energy(),
             dem_seconds: self.stepping.as_secs_f64() - coupling_seconds - sola_seconds,
             coupling_seconds,
             sola_seconds,
@@ -393,7 +402,7 @@ impl Simulation {
             &self.out,
             &self.sc,
             &self.derived,
-            (&self.system, self.coupling.as_ref()),
+            (&self.model.system, self.model.coupling.as_ref()),
             (&outcome, &self.efficiency),
             self.start,
             failure.as_ref(),
@@ -412,14 +421,14 @@ impl Simulation {
         latest: RowSummary,
         probe: Option<&'a str>,
     ) -> Progress<'a> {
-        let time = self.system.time();
+        let time = self.model.system.time();
         Progress {
             time,
             end_time: self.sc.run.end_time,
             particle_steps_per_second: self.particle_steps / self.stepping.as_secs_f64().max(1e-12),
             simulated_per_wall_second: (time - since.0)
                 / since.1.elapsed().as_secs_f64().max(1e-12),
-            particles: self.system.particles.len(),
+            particles: self.model.system.particles.len(),
             latest,
             probe,
         }
@@ -440,17 +449,14 @@ impl Simulation {
             particle_steps: self.particle_steps,
             stepping_seconds: self.stepping.as_secs_f64(),
             wall_seconds: self.earlier_wall + started.elapsed().as_secs_f64(),
-            config: self.system.config().clone(),
             derived: self.derived.clone(),
-            sources: self.sources.clone(),
             efficiency: self.efficiency.clone(),
             start: self.start,
         };
         let ck = CheckpointRef {
             scenario_text: self.sc.text(),
             scenario_file: self.sc.file_label(),
-            system: self.system.state(),
-            coupling: self.coupling.as_ref(),
+            model: self.model.state(),
             run: &run,
         };
         // A checkpoint the run cannot write is output it failed to write (exit 1), not bad input.
@@ -470,18 +476,6 @@ fn scheduled(sc: &Scenario) -> bool {
 fn followed_raceway(sc: &Scenario, c: Option<&Coupling>) -> Option<(raceway::Opening, f64)> {
     let opening = raceway::followed(c?.gas().boundary_conditions())?;
     Some((opening, sc.output.raceway_voidage))
-}
-
-/// One DEM step, preceded by the gas step when a sub-cycle has just ended.
-fn advance(
-    system: &mut dem::System,
-    coupling: Option<&mut Coupling>,
-    dt: f64,
-) -> Result<(), RunError> {
-    if let Some(c) = coupling {
-        c.before_dem_step(system, dt).map_err(RunError::Gas)?;
-    }
-    system.step(dt).map_err(RunError::Diverged)
 }
 
 /// A measured estimate of a run's wall time (for `raceway check`).
@@ -504,28 +498,24 @@ pub struct WallEstimate {
 /// lower bound.
 pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEstimate, RunError> {
     let Prepared {
-        mut system,
-        mut coupling,
-        mut sources,
-        derived,
-        ..
+        mut model, derived, ..
     } = prepared;
     let dt = derived.dt;
-    let remaining = derived.steps.saturating_sub(system.steps());
+    let remaining = derived.steps.saturating_sub(model.system.steps());
     let started = Instant::now();
     let mut taken = 0;
     let mut until = |gas_steps: u64, at_least: u64, taken: &mut u64| -> Result<(), RunError> {
-        let gas0 = coupling.as_ref().map_or(0, |c| c.gas_steps().0);
+        let gas0 = model.coupling.as_ref().map_or(0, |c| c.gas_steps().0);
         let mut n = 0;
         while *taken < remaining && started.elapsed() < budget {
-            let gas = coupling
+            let gas = model
+                .coupling
                 .as_ref()
                 .map_or(gas_steps, |c| c.gas_steps().0 - gas0);
             if n >= at_least && gas >= gas_steps {
                 break;
             }
-            sources.before_dem_step(&mut system, dt, coupling.as_ref());
-            advance(&mut system, coupling.as_mut(), dt)?;
+            model.step(dt)?;
             (*taken, n) = (*taken + 1, n + 1);
         }
         Ok(())

@@ -88,8 +88,8 @@ count = 600
         "",
     );
     let m = build(&text);
-    let c = m.coupling.as_ref().unwrap();
-    let total: f64 = m.system.particles.radius.len() as f64 * sphere_volume(0.006);
+    let c = m.model.coupling.as_ref().unwrap();
+    let total: f64 = m.model.system.particles.radius.len() as f64 * sphere_volume(0.006);
     let grid = c.gas().grid();
     let from_eps: f64 = c
         .void_fraction()
@@ -128,7 +128,7 @@ position = [0.05, 0.015, 0.025]
         "",
     );
     let m = build(&text);
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let vc = c.gas().grid().cell_volume();
     let vp = sphere_volume(0.006);
     let eps = c.void_fraction();
@@ -140,7 +140,7 @@ position = [0.05, 0.015, 0.025]
     // it in the lower cell (spherical segment, by hand).
     let text = text.replace("[0.05, 0.015, 0.025]", "[0.05, 0.015, 0.0285]");
     let m = build(&text);
-    let eps = m.coupling.as_ref().unwrap().void_fraction();
+    let eps = m.model.coupling.as_ref().unwrap().void_fraction();
     // It is also halved across x = 0.05, so sum the two x cells.
     let below = 1.0 - eps.get(4, 0, 2) + 1.0 - eps.get(5, 0, 2);
     let above = 1.0 - eps.get(4, 0, 3) + 1.0 - eps.get(5, 0, 3);
@@ -173,7 +173,7 @@ fn momentum_exchange_balances_to_round_off() {
     for _ in 0..400 {
         step(&mut m);
     }
-    let ex = m.coupling.as_ref().unwrap().exchange();
+    let ex = m.model.coupling.as_ref().unwrap().exchange();
     assert!(ex.on_particles.length() > 1e-6, "the gas moves: {ex:?}");
     assert_eq!(ex.on_boundaries.length(), 0.0);
     let imbalance = (ex.on_particles + ex.on_gas).length();
@@ -191,7 +191,7 @@ fn momentum_exchange_balances_to_round_off() {
     for _ in 0..400 {
         step(&mut m);
     }
-    let ex = m.coupling.as_ref().unwrap().exchange();
+    let ex = m.model.coupling.as_ref().unwrap().exchange();
     let sum = ex.on_particles + ex.on_gas + ex.on_boundaries;
     assert!(sum.length() <= 1e-12 * ex.on_particles.length(), "{ex:?}");
 }
@@ -214,7 +214,7 @@ fn ergun_pressure_drop_through_a_frozen_bed() {
     for _ in 0..3000 {
         step(&mut m);
     }
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let (gas, eps) = (c.gas(), c.void_fraction());
     // Between the centres of layers 2 and 9, well inside the bed.
     let (k1, k2) = (2, 9);
@@ -282,18 +282,18 @@ fn blow(u: f64, across: usize, from: f64, to: f64, m: usize) -> Blown {
         "dt = 2.4e-5",
     );
     let mut m = build(&with_substeps(&text, m));
-    let weight: f64 = m.system.particles.mass.iter().sum::<f64>() * G;
+    let weight: f64 = m.model.system.particles.mass.iter().sum::<f64>() * G;
     let (mut p_sum, mut f_sum, mut n) = (0.0, 0.0, 0.0);
     let momentum = |m: &Prepared| -> f64 {
-        let p = &m.system.particles;
+        let p = &m.model.system.particles;
         p.mass.iter().zip(&p.vel).map(|(m, v)| m * v.z).sum()
     };
     let mut m0 = None;
-    while m.system.time() < to {
+    while m.model.system.time() < to {
         step(&mut m);
-        if m.system.time() >= from {
-            m0.get_or_insert((momentum(&m), m.system.time()));
-            let c = m.coupling.as_ref().unwrap();
+        if m.model.system.time() >= from {
+            m0.get_or_insert((momentum(&m), m.model.system.time()));
+            let c = m.model.coupling.as_ref().unwrap();
             p_sum += c.pressure_at([0.02, 0.01, 0.0]);
             let ex = c.exchange();
             f_sum += ex.on_particles.z + ex.pressure_on_particles.z;
@@ -301,7 +301,7 @@ fn blow(u: f64, across: usize, from: f64, to: f64, m: usize) -> Blown {
         }
     }
     let (mom0, t0) = m0.unwrap();
-    let dpdt = (momentum(&m) - mom0) / (m.system.time() - t0);
+    let dpdt = (momentum(&m) - mom0) / (m.model.system.time() - t0);
     // Σ m dv/dt = F_gas + F_walls − W (buoyancy is in F_gas).
     let wall = (dpdt + weight - f_sum / n) / weight;
     println!(
@@ -309,7 +309,7 @@ fn blow(u: f64, across: usize, from: f64, to: f64, m: usize) -> Blown {
          on it or raining onto it); momentum rate {:.4} of it",
         dpdt / weight
     );
-    let eps = m.coupling.as_ref().unwrap().void_fraction();
+    let eps = m.model.coupling.as_ref().unwrap().void_fraction();
     let layers = (0..30)
         .map(|k| (0..across).map(|i| eps.get(i, 0, k)).sum::<f64>() / across as f64)
         .collect();
@@ -428,11 +428,11 @@ fn single_sphere_reaches_schiller_naumann_terminal_velocity() {
     )
     .replace("stiffness = 300", "stiffness = 1e-4");
     let mut m = build(&text);
-    while m.system.time() < 1.0 {
+    while m.model.system.time() < 1.0 {
         step(&mut m);
     }
-    let p = &m.system.particles;
-    let c = m.coupling.as_ref().unwrap();
+    let p = &m.model.system.particles;
+    let c = m.model.coupling.as_ref().unwrap();
     let gas = c.gas().velocity_at(p.pos[0].to_array());
     let slip = gas[2] - p.vel[0].z;
     let re = AIR_RHO * v_t * d / AIR_MU;
@@ -456,7 +456,7 @@ fn bubbling_column(u: f64, m: usize) -> String {
 /// A bubbling column of 1500 spheres blown at `u` for `t` s, `m` gas steps per exchange.
 fn bubbling(u: f64, t: f64, m: usize) -> Prepared {
     let mut model = build(&bubbling_column(u, m));
-    while model.system.time() < t {
+    while model.model.system.time() < t {
         step(&mut model);
     }
     model
@@ -468,8 +468,8 @@ fn coupled_energy_ledger_closes() {
     // gas force is held over each DEM sub-cycle and its work booked as F·Δx, like gravity's,
     // whatever the gas steps per sub-cycle.
     for m in [1, 2] {
-        let initial = build(&bubbling_column(1.3, m)).system.energy();
-        let e = bubbling(1.3, 0.5, m).system.energy();
+        let initial = build(&bubbling_column(1.3, m)).model.system.energy();
+        let e = bubbling(1.3, 0.5, m).model.system.energy();
         let drift = e.total() - initial.total();
         println!(
             "{m} gas steps per exchange: gas work {:.4e} J, dissipated {:.4e} J, kinetic {:.4e} J: \
@@ -492,8 +492,8 @@ fn coupled_results_do_not_depend_on_thread_count() {
             .unwrap();
         pool.install(|| {
             let model = bubbling(1.3, 0.12, m);
-            let c = model.coupling.as_ref().unwrap();
-            let p = &model.system.particles;
+            let c = model.model.coupling.as_ref().unwrap();
+            let p = &model.model.system.particles;
             let mut bits: Vec<u64> = p
                 .pos
                 .iter()
@@ -502,7 +502,7 @@ fn coupled_results_do_not_depend_on_thread_count() {
                 .map(f64::to_bits)
                 .collect();
             bits.extend(c.gas().pressure().values().map(f64::to_bits));
-            bits.push(model.system.energy().external_work.to_bits());
+            bits.push(model.model.system.energy().external_work.to_bits());
             bits.push(c.blast_energy().to_bits());
             bits
         })
@@ -538,7 +538,7 @@ fn a_gas_faster_than_the_dem_step_takes_more_gas_steps() {
     for _ in 0..20 {
         step(&mut m);
     }
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let limit = c.gas().max_stable_dt(c.void_fraction());
     let per_dem_step = (1e-4 / limit).ceil();
     let (gas_steps, _) = c.gas_steps();
@@ -550,13 +550,10 @@ fn a_gas_faster_than_the_dem_step_takes_more_gas_steps() {
     assert!((top[2] - 50.0).abs() <= 0.01 * 50.0, "{top:?}");
 
     let mut m = build(&text(1e4));
-    let failure = (0..3).find_map(|_| {
-        let c = m.coupling.as_mut().unwrap();
-        let out = c.before_dem_step(&mut m.system, 1e-4).err();
-        m.system.step(1e-4).unwrap();
-        out
-    });
-    let failure = failure.expect("the run fails");
+    let failure = (0..3).find_map(|_| m.model.step(1e-4).err());
+    let Some(sim::model::StepError::Gas(failure)) = failure else {
+        panic!("the gas step fails, not {failure:?}")
+    };
     println!("{failure}");
     assert!(
         failure

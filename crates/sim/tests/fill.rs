@@ -45,7 +45,7 @@ friction = 0.3
     for _ in 0..steps {
         step(&mut m);
     }
-    let p = &m.system.particles;
+    let p = &m.model.system.particles;
     // The surface: the 99th percentile of the centres' heights, so that a sphere still bouncing
     // on top does not lift the box into the voids above the bed.
     let mut z: Vec<f64> = p.pos.iter().map(|x| x.z).collect();

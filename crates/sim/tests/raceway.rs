@@ -75,7 +75,7 @@ fn nomura() -> f64 {
 fn a_tuyere_blows_a_cavity_that_detection_finds() {
     let sc = parse_str("slot.toml", SLOT, &[]).unwrap_or_else(|e| panic!("{e}"));
     let mut m = prepare(&sc).unwrap_or_else(|e| panic!("{e}"));
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let opening = followed(c.gas().boundary_conditions()).unwrap();
     let grid = c.gas().grid().clone();
     let n = grid.n;
@@ -85,28 +85,28 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
     let (mut speed, mut count) = (vec![0.0; cells], vec![0.0; cells]);
     let mut descent = Vec::new();
     let mut next = 0.3;
-    while m.system.time() < 0.4 {
+    while m.model.system.time() < 0.4 {
         step(&mut m);
-        if m.system.time() >= next {
+        if m.model.system.time() >= next {
             next += 5e-3;
-            let p = &m.system.particles;
+            let p = &m.model.system.particles;
             for (x, v) in p.pos.iter().zip(&p.vel) {
                 let [i, j, k] = grid.cell_containing(x.to_array());
                 speed[i + n[0] * (j + n[1] * k)] += v.length();
                 count[i + n[0] * (j + n[1] * k)] += 1.0;
             }
-            let c = m.coupling.as_ref().unwrap();
+            let c = m.model.coupling.as_ref().unwrap();
             let cav = cavity(c.void_fraction(), &grid, &opening, DEFAULT_VOIDAGE);
             descent.push(burden_descent(p, &opening, roof(&cav, &opening)));
         }
     }
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let eps = c.void_fraction();
     let found = cavity(eps, &grid, &opening, DEFAULT_VOIDAGE);
     let expected = nomura();
     println!(
         "cavity at t = {:.3} s: {found:?}; Nomura's depth {expected:.4} m",
-        m.system.time()
+        m.model.system.time()
     );
     assert!(found.depth > 0.0 && found.cells >= 3, "{found:?}");
     // Plausible against Nomura's correlation (a deep bed, an experiment): within a factor 2.
@@ -160,7 +160,7 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
         (Some((opening, DEFAULT_VOIDAGE)), false),
     )
     .unwrap();
-    w.series_row(&m.system, &m.system.energy(), Some(c))
+    w.series_row(&m.model.system, &m.model.system.energy(), Some(c))
         .unwrap();
     w.flush().unwrap();
     let text = std::fs::read_to_string(dir.join("series.csv")).unwrap();
@@ -173,7 +173,7 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    let descent = burden_descent(&m.system.particles, &opening, roof(&found, &opening));
+    let descent = burden_descent(&m.model.system.particles, &opening, roof(&found, &opening));
     let got = &row[SERIES_COLUMNS.len()..];
     assert_eq!(got[..3], [found.depth, found.height, found.volume]);
     assert!(got[3] == descent || (got[3].is_nan() && descent.is_nan()));
@@ -186,10 +186,10 @@ fn two_gas_steps_per_exchange_blow_a_cavity_too() {
     let text = SLOT.replace("cells = [20, 1, 25]", "cells = [20, 1, 25]\nsubsteps = 2");
     let sc = parse_str("slot.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"));
     let mut m = prepare(&sc).unwrap_or_else(|e| panic!("{e}"));
-    while m.system.time() < 0.4 {
+    while m.model.system.time() < 0.4 {
         step(&mut m);
     }
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let (gas_steps, _) = c.gas_steps();
     let opening = followed(c.gas().boundary_conditions()).unwrap();
     let found = cavity(c.void_fraction(), c.gas().grid(), &opening, DEFAULT_VOIDAGE);

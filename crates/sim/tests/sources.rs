@@ -88,27 +88,27 @@ fn run_hopper(extra: &str, feed: bool) -> Hopper {
         "{extra}\n{}",
         if feed { FEED } else { "" }
     )));
-    let e0 = m.system.energy();
+    let e0 = m.model.system.energy();
     // The bed top as a feed over the whole slot measures it, fed or not.
     let probe = build(&hopper(FEED));
     let mut top = (f64::INFINITY, f64::NEG_INFINITY);
     let mut added0 = 0.0;
-    while m.system.time() < END {
+    while m.model.system.time() < END {
         step(&mut m);
-        if m.system.time() >= START {
+        if m.model.system.time() >= START {
             if added0 == 0.0 {
-                added0 = m.system.added_mass();
+                added0 = m.model.system.added_mass();
             }
-            let h = probe.sources.bed_top(&m.system, 0);
+            let h = probe.model.sources.bed_top(&m.model.system, 0);
             top = (top.0.min(h), top.1.max(h));
         }
     }
-    let e = m.system.energy();
-    assert_eq!(m.system.lost(), 0);
+    let e = m.model.system.energy();
+    assert_eq!(m.model.system.lost(), 0);
     Hopper {
-        removed: m.sources.removed_by_sink(),
+        removed: m.model.sources.removed_by_sink(),
         top,
-        added: m.system.added_mass() - added0,
+        added: m.model.system.added_mass() - added0,
         drift: e.total() - e0.total(),
         dissipated: e.dissipated - e0.dissipated,
     }
@@ -161,16 +161,17 @@ fn sources_and_sinks_do_not_depend_on_thread_count() {
             let text = hopper(&format!("{DISCHARGE}\n{CONSUME}\n{FEED}"))
                 .replace("start = 0.2", "start = 0.0");
             let mut m = build(&text);
-            while m.system.time() < 0.1 {
+            while m.model.system.time() < 0.1 {
                 step(&mut m);
             }
-            let p = &m.system.particles;
+            let p = &m.model.system.particles;
             let mut state: Vec<(u64, [u64; 3])> = (0..p.len())
                 .map(|i| (p.id[i], p.pos[i].to_array().map(f64::to_bits)))
                 .collect();
             state.sort();
-            let masses = [m.system.removed_mass(), m.system.added_mass()].map(f64::to_bits);
-            (state, masses, m.system.energy().total().to_bits())
+            let masses =
+                [m.model.system.removed_mass(), m.model.system.added_mass()].map(f64::to_bits);
+            (state, masses, m.model.system.energy().total().to_bits())
         })
     };
     let one = run(1);
@@ -247,24 +248,27 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
     let particles = "[particles]\ndiameter = 0.003\ndensity = 1000.0\n[[particles.fill]]\n\
                      min = [0.0, 0.0, 0.05]\nmax = [0.04, 0.02, 0.15]\ncount = 3000\n";
     let mut m = build(&column(0.05, 35, particles, 1.5));
-    assert_eq!(m.system.config().domain_min.z, 0.05);
-    assert!(m.system.config().walls[4], "the plenum's top is a wall");
-    let weight = m.system.particles.mass.iter().sum::<f64>() * G;
+    assert_eq!(m.model.system.config().domain_min.z, 0.05);
+    assert!(
+        m.model.system.config().walls[4],
+        "the plenum's top is a wall"
+    );
+    let weight = m.model.system.particles.mass.iter().sum::<f64>() * G;
     let momentum = |m: &Prepared| -> f64 {
-        let p = &m.system.particles;
+        let p = &m.model.system.particles;
         p.mass.iter().zip(&p.vel).map(|(m, v)| m * v.z).sum()
     };
     let (mut pressure, mut force, mut floor, mut n, mut m0) = (0.0, 0.0, 0.0, 0.0, None);
-    while m.system.time() < 1.2 {
+    while m.model.system.time() < 1.2 {
         step(&mut m);
-        if m.system.time() >= 0.4 {
-            m0.get_or_insert((momentum(&m), m.system.time()));
-            let c = m.coupling.as_ref().unwrap();
+        if m.model.system.time() >= 0.4 {
+            m0.get_or_insert((momentum(&m), m.model.system.time()));
+            let c = m.model.coupling.as_ref().unwrap();
             pressure += c.pressure_at([0.02, 0.01, 0.025]);
             let ex = c.exchange();
             force += ex.on_particles.z + ex.pressure_on_particles.z;
             // The wall springs of `[contact.wall]`, stiffness 300 N/m, on the plenum's top.
-            let p = &m.system.particles;
+            let p = &m.model.system.particles;
             floor += (0..p.len())
                 .map(|i| 300.0 * (p.radius[i] - (p.pos[i].z - 0.05)).max(0.0))
                 .sum::<f64>();
@@ -275,7 +279,7 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
     let floor = floor / n / weight;
     // Σ m dv/dt = F_gas + F_wall − W: what the wall under the bed carries.
     let (mom0, t0) = m0.unwrap();
-    let wall = ((momentum(&m) - mom0) / (m.system.time() - t0)) / weight + 1.0 - force;
+    let wall = ((momentum(&m) - mom0) / (m.model.system.time() - t0)) / weight + 1.0 - force;
     println!(
         "plenum: ΔP·A/W = {pressure:.4}, gas force on the bed / W = {force:.4}, the wall \
          carries {wall:.4} of W, its springs {floor:.4}"
@@ -288,7 +292,7 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
     // The plenum passes the bed's whole gas force on to its pressure.
     assert!((pressure - force).abs() <= 0.01 * force);
     // Nothing below the bed takes momentum: ε = 1 there, and the fixed bed takes none.
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     assert_eq!(c.exchange().on_fixed_beds.length(), 0.0);
     assert!((0..4).all(|k| c.void_fraction().get(1, 0, k) == 1.0));
 }
@@ -311,7 +315,7 @@ fn a_fixed_bed_gives_ergun_pressure_drop() {
     for _ in 0..3000 {
         step(&mut m);
     }
-    let c = m.coupling.as_ref().unwrap();
+    let c = m.model.coupling.as_ref().unwrap();
     let eps_field = c.void_fraction();
     assert!((eps_field.get(0, 0, 3) - eps).abs() < 1e-12);
     assert!((eps_field.get(0, 0, 10) - (1.0 - 0.5 * (1.0 - eps))).abs() < 1e-12);
@@ -369,7 +373,7 @@ fn initial_voidage_is_the_mean_of_the_cells_inside_the_bed() {
     let got = m.derived.fixed_bed_voidage[0];
     println!("initial voidage {got:.6}, expected {expected:.6}");
     assert!((got - expected).abs() < 1e-12);
-    let eps = m.coupling.as_ref().unwrap().void_fraction();
+    let eps = m.model.coupling.as_ref().unwrap().void_fraction();
     assert!(
         (eps.get(0, 0, 4) - expected).abs() < 1e-12,
         "the slab's cells"
@@ -403,24 +407,26 @@ fn initial_voidage_is_taken_when_the_blast_starts() {
     let text = initial_slab(&inserts).replace("velocity = 0\n", "velocity = 0\nstart = 0.3\n");
     let mut m = build(&text);
     let (lo, hi) = (glam::DVec3::ZERO, glam::DVec3::new(0.04, 0.02, 0.08));
-    let grid = m.coupling.as_ref().unwrap().gas().grid().clone();
-    let placed = sim::coupling::initial_bed_voidage(&grid, &m.system.particles, lo, hi).unwrap();
+    let grid = m.model.coupling.as_ref().unwrap().gas().grid().clone();
+    let placed =
+        sim::coupling::initial_bed_voidage(&grid, &m.model.system.particles, lo, hi).unwrap();
     assert_eq!(m.derived.fixed_bed_voidage, vec![placed]);
     let dt = m.derived.dt;
     let (mut resolved, mut expected) = (None, 0.0);
-    while m.system.time() < 0.4 && resolved.is_none() {
+    while m.model.system.time() < 0.4 && resolved.is_none() {
         // `common::step` taken apart, to see the particles the coupling resolves against.
-        expected = sim::coupling::initial_bed_voidage(&grid, &m.system.particles, lo, hi).unwrap();
-        let before = m.system.time();
-        let c = m.coupling.as_mut().unwrap();
-        c.before_dem_step(&mut m.system, dt).unwrap();
+        expected =
+            sim::coupling::initial_bed_voidage(&grid, &m.model.system.particles, lo, hi).unwrap();
+        let before = m.model.system.time();
+        let c = m.model.coupling.as_mut().unwrap();
+        c.before_dem_step(&mut m.model.system, dt).unwrap();
         if c.fixed_bed_voidage()[0] != placed {
             resolved = Some(before);
         }
-        m.system.step(dt).unwrap();
+        m.model.system.step(dt).unwrap();
     }
     let at = resolved.expect("the fixed bed's voidage was never resolved");
-    let got = m.coupling.as_ref().unwrap().fixed_bed_voidage()[0];
+    let got = m.model.coupling.as_ref().unwrap().fixed_bed_voidage()[0];
     println!(
         "fixed bed voidage: placed {placed:.6}, at t = {at:.5} s {got:.6} (settled {expected:.6})"
     );
@@ -550,17 +556,17 @@ rate = 0.02
     let mut zone = Vec::new();
     let mut burnt = 0;
     let mut outside_box_zone = 0;
-    while m.system.time() < end {
-        let t = m.system.time();
-        let before: std::collections::HashMap<u64, [f64; 3]> = (0..m.system.particles.len())
+    while m.model.system.time() < end {
+        let t = m.model.system.time();
+        let before: std::collections::HashMap<u64, [f64; 3]> = (0..m.model.system.particles.len())
             .map(|i| {
                 (
-                    m.system.particles.id[i],
-                    m.system.particles.pos[i].to_array(),
+                    m.model.system.particles.id[i],
+                    m.model.system.particles.pos[i].to_array(),
                 )
             })
             .collect();
-        let c = m.coupling.as_ref().unwrap();
+        let c = m.model.coupling.as_ref().unwrap();
         let grid = c.gas().grid().clone();
         let openings: Vec<_> = c
             .gas()
@@ -571,7 +577,7 @@ rate = 0.02
             .collect();
         sim::raceway::burn_zone(c.void_fraction(), &grid, &openings, 0.6, &mut zone);
         step(&mut m);
-        let p = &m.system.particles;
+        let p = &m.model.system.particles;
         let after: std::collections::HashSet<u64> = p.id.iter().copied().collect();
         for (id, x) in before.iter().filter(|(id, _)| !after.contains(id)) {
             if x[2] < 0.02 {
@@ -589,9 +595,9 @@ rate = 0.02
             burnt += 1;
         }
     }
-    let removed = m.sources.removed_by_sink()[1];
+    let removed = m.model.sources.removed_by_sink()[1];
     let mass = 1000.0 * std::f64::consts::PI * 0.006f64.powi(3) / 6.0;
-    let expected = rate * (m.system.time() - blast);
+    let expected = rate * (m.model.system.time() - blast);
     assert_eq!(
         outside_box_zone, 0,
         "{outside_box_zone} of {burnt} burnt outside the zone"

@@ -10,6 +10,7 @@
 mod error;
 mod gas;
 mod overrides;
+mod source;
 mod sources;
 mod validate;
 
@@ -20,9 +21,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use error::ScenarioError;
-use error::Source;
 pub use gas::{Gas, GasSetup, Inlet, Outlet, Probe, DEFAULT_BLAST_TEMPERATURE};
 use overrides::Override;
+use source::Source;
 pub use sources::{boxes_overlap, Feed, FixedBed, ParticleBox, Sink, Slab, Voidage, Zone};
 
 /// A parsed and validated scenario, with every default filled in.
@@ -442,7 +443,7 @@ pub fn parse_str(file_label: &str, text: &str, sets: &[String]) -> Result<Scenar
     let final_text = if source.overrides().is_empty() {
         Cow::Borrowed(text)
     } else {
-        Cow::Owned(overrides::apply(&source)?)
+        Cow::Owned(source.apply()?)
     };
     let deserializer = toml::Deserializer::new(&final_text);
     let mut scenario: Scenario =

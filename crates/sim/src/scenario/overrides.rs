@@ -3,9 +3,9 @@
 
 use std::str::FromStr;
 
-use toml_edit::{Array, ArrayOfTables, DocumentMut, InlineTable, Item, Table, Value};
+use toml_edit::{Array, ArrayOfTables, InlineTable, Item, Table, Value};
 
-use super::error::{ScenarioError, Source};
+use super::error::ScenarioError;
 
 /// One parsed `--set` argument.
 #[derive(Debug, Clone)]
@@ -60,7 +60,7 @@ impl Override {
         self.path.len() <= segments.len() && self.path.iter().zip(segments).all(|(a, b)| a == b)
     }
 
-    fn key(&self) -> String {
+    pub(super) fn key(&self) -> String {
         self.path.join(".")
     }
 }
@@ -84,24 +84,9 @@ fn out_of_range(raw: &str) -> Option<String> {
         .then(|| format!("{raw} is out of range: a number must be finite, within ±1.8e308"))
 }
 
-/// Applies every override of `source`, in order, and returns the resulting TOML text.
-pub(super) fn apply(source: &Source) -> Result<String, ScenarioError> {
-    let mut doc = DocumentMut::from_str(source.text())
-        .map_err(|e| source.span_error(e.span(), e.message()))?;
-    for o in source.overrides() {
-        set(doc.as_item_mut(), o).map_err(|message| ScenarioError {
-            file: "--set".to_owned(),
-            key: Some(o.key()),
-            line: None,
-            message: format!("{message} in {}", source.file()),
-        })?;
-    }
-    Ok(doc.to_string())
-}
-
 /// Walks to the parent of the override's last segment through existing tables and entries only (a
 /// typo in a table name must not silently create a table) and sets the value there.
-fn set(root: &mut Item, o: &Override) -> Result<(), String> {
+pub(super) fn set(root: &mut Item, o: &Override) -> Result<(), String> {
     let Some((last, parents)) = o.path.split_last() else {
         return Err("the key is empty".to_owned());
     };

@@ -648,7 +648,7 @@ fn a_face_overrides_the_wall_law_on_that_face_only() {
     assert_eq!(y_min.stiffness, sc.contact.wall.stiffness);
     assert_eq!(floor, sc.contact.wall);
     let built = crate::build::prepare(&sc).unwrap();
-    let laws = built.system.config().wall_contact;
+    let laws = built.model.system.config().wall_contact;
     assert_eq!(laws[2], y_min);
     assert_eq!(laws[3], sc.contact.wall);
 }

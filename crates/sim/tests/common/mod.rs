@@ -16,16 +16,9 @@ pub fn build(text: &str) -> Prepared {
     prepare(&sc).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// One DEM step as `raceway run` takes it: sources and sinks, the gas step at the end of a
-/// sub-cycle, then the particles.
+/// One DEM step, the model's own, as `raceway run` takes it.
 pub fn step(m: &mut Prepared) {
-    let dt = m.derived.dt;
-    m.sources
-        .before_dem_step(&mut m.system, dt, m.coupling.as_ref());
-    if let Some(c) = m.coupling.as_mut() {
-        c.before_dem_step(&mut m.system, dt).unwrap();
-    }
-    m.system.step(dt).unwrap();
+    m.model.step(m.derived.dt).unwrap_or_else(|e| panic!("{e}"));
 }
 
 /// Ergun's pressure gradient, Pa/m, at superficial velocity `u` (Ergun 1952; paper eq. 4 with
