@@ -182,14 +182,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         None => (None, None),
     };
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
-    let energy = info.as_ref().and_then(|_| {
-        let blast = on_base("blast_energy")?;
-        let diss = on_base("dissipated_energy")?;
-        Some(Energy {
-            blast_energy: blast[frame.n - 1] - blast[0],
-            dissipated_energy: diss[frame.n - 1] - diss[0],
-        })
-    });
+    let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
     let efficiency = energy
         .as_ref()
         .filter(|e| e.blast_energy > 0.0)
@@ -210,18 +203,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             &split(&detrend(&kinetic.raw), frame.dt, frame.cutoff).long,
         )
     });
-    let scheduled = series
-        .column("blast_volume")
-        .zip(series.column("raceway_depth"));
-    // From the blast's first breath: before it, the depth reads the pour.
-    let blast_path = scheduled.map(|(b, d)| {
-        let on = b.iter().position(|&v| v > 0.0).unwrap_or(b.len());
-        (b[on..].to_vec(), d[on..].to_vec())
-    });
-    let looped = scheduled.and_then(|(b, d)| {
-        let h = series.column("raceway_height").unwrap_or(d);
-        hysteresis(series.time(), b, d, h)
-    });
+    let (blast_path, looped) = blast_schedule(&series);
     let analysis = Analysis {
         run: dir.display().to_string(),
         scenario: info.as_ref().and_then(|i| i.name.clone()),
@@ -265,6 +247,37 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         blast_path,
     };
     Ok((analysis, traces))
+}
+
+/// The blast energy delivered and the energy dissipated over the `n` resampled rows of the
+/// window, where the series has both columns.
+fn window_energy(on_base: &dyn Fn(&str) -> Option<Vec<f64>>, n: usize) -> Option<Energy> {
+    let blast = on_base("blast_energy")?;
+    let diss = on_base("dissipated_energy")?;
+    Some(Energy {
+        blast_energy: blast[n - 1] - blast[0],
+        dissipated_energy: diss[n - 1] - diss[0],
+    })
+}
+
+/// A blast and the raceway depth at each row, Nm³/s and m.
+type BlastPath = (Vec<f64>, Vec<f64>);
+
+/// Where the series follows a blast schedule: the blast and the depth from the blast's first
+/// breath (before it, the depth reads the pour), and the holds of the loop.
+fn blast_schedule(series: &Series) -> (Option<BlastPath>, Option<Hysteresis>) {
+    let scheduled = series
+        .column("blast_volume")
+        .zip(series.column("raceway_depth"));
+    let blast_path = scheduled.map(|(b, d)| {
+        let on = b.iter().position(|&v| v > 0.0).unwrap_or(b.len());
+        (b[on..].to_vec(), d[on..].to_vec())
+    });
+    let looped = scheduled.and_then(|(b, d)| {
+        let h = series.column("raceway_height").unwrap_or(d);
+        hysteresis(series.time(), b, d, h)
+    });
+    (blast_path, looped)
 }
 
 /// The window (from the options, else from full blast plus the margin to the end), its uniform

@@ -1,6 +1,7 @@
 //! The `raceway` binary against the contract: exit codes, messages, outputs.
 
 use std::fs;
+use std::path::Path;
 use std::process::Command;
 
 mod common;
@@ -532,8 +533,16 @@ fn gas_run_writes_the_gas_outputs() {
         "2",
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    gas_series_is_written(&out);
+    let snaps = out.join("snapshots");
+    let expected = gas_snapshots_are_listed(&snaps);
+    gas_summary_is_written(&out);
+    vtk_reads_the_gas_snapshots(&snaps, &expected);
+}
 
-    // series.csv: the gas columns, then one pressure column per probe in file order.
+/// `series.csv` has the gas columns, then one pressure column per probe in file order, and a
+/// blast energy that is zero before the inlet starts and only grows after.
+fn gas_series_is_written(out: &Path) {
     let (header, rows) = read_series(&out.join("series.csv"));
     let col = |name: &str| {
         header
@@ -570,10 +579,12 @@ fn gas_run_writes_the_gas_outputs() {
             assert!(row[blast] > 0.0, "no blast energy at t = {t}");
         }
     }
+}
 
-    // Gas snapshots at t = 0, 10, ..., 50 ms, every one listed in gas.pvd in order.
-    let snaps = out.join("snapshots");
-    let mut vtr: Vec<String> = fs::read_dir(&snaps)
+/// Gas snapshots at t = 0, 10, ..., 50 ms, every one listed in gas.pvd in order; returns their
+/// names.
+fn gas_snapshots_are_listed(snaps: &Path) -> Vec<String> {
+    let mut vtr: Vec<String> = fs::read_dir(snaps)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with("gas_") && n.ends_with(".vtr"))
@@ -588,9 +599,12 @@ fn gas_run_writes_the_gas_outputs() {
         .map(|s| &s[..s.find('"').unwrap()])
         .collect();
     assert_eq!(listed, expected, "{pvd}");
+    expected
+}
 
-    // summary.json: the gas object and the split of the wall time.
-    let summary = read_summary(&out);
+/// `summary.json` has the gas object and the split of the wall time.
+fn gas_summary_is_written(out: &Path) {
+    let summary = read_summary(out);
     let gas_steps = summary["gas"]["gas_steps"].as_u64();
     assert!(gas_steps.is_some_and(|n| n > 0), "{}", summary["gas"]);
     let timing = &summary["timing"];
@@ -599,8 +613,10 @@ fn gas_run_writes_the_gas_outputs() {
         let s = timing[key].as_f64();
         assert!(s.is_some_and(|s| s > 0.0), "timing.{key}: {timing}");
     }
+}
 
-    // VTK opens a gas snapshot (and, through the .pvd, every one) with one tuple per cell.
+/// VTK opens a gas snapshot (and, through the .pvd, every one) with one tuple per cell.
+fn vtk_reads_the_gas_snapshots(snaps: &Path, expected: &[String]) {
     let Some(python) = python_with_vtk() else {
         return;
     };

@@ -6,7 +6,8 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-/// k_t/k_n from Mindlin's no-slip solution, 2(1−ν)/(2−ν), at ν = 0.3 (DESIGN §2.1, "Thornton & Yin").
+/// k_t/k_n from Mindlin's no-slip solution, 2(1−ν)/(2−ν), at ν = 0.3 (docs/physics.md, "Particles
+/// and contacts", "Thornton & Yin").
 pub const MINDLIN_RATIO: f64 = 2.0 * (1.0 - 0.3) / (2.0 - 0.3);
 
 /// Material constants of one kind of contact (particle–particle or particle–wall).
@@ -36,7 +37,8 @@ pub fn damping_ratio(restitution: f64) -> f64 {
     alpha / (1.0 + alpha * alpha).sqrt()
 }
 
-/// Reduced mass m_i m_j/(m_i+m_j) (DESIGN §2.1; the paper's eq. 11 writes m_i).
+/// Reduced mass m_i m_j/(m_i+m_j) (docs/physics.md, "Particles and contacts"; the paper's eq. 11
+/// writes m_i).
 pub fn reduced_mass(mi: f64, mj: f64) -> f64 {
     mi * mj / (mi + mj)
 }
@@ -118,7 +120,7 @@ impl NormalLaw for LinearSpringDashpot {
         0.5 * self.stiffness * overlap * overlap
     }
 
-    /// t_c = π/√(k/M − (η/2M)²) (DESIGN §2.1).
+    /// t_c = π/√(k/M − (η/2M)²) (docs/physics.md, "Particles and contacts").
     fn contact_time(&self, m_eff: f64) -> f64 {
         let eta = self.damping(m_eff);
         let w2 = self.stiffness / m_eff - (eta / (2.0 * m_eff)).powi(2);

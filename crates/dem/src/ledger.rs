@@ -1,4 +1,4 @@
-//! The energy ledger (DESIGN §2.2, paper eqs. 15–19).
+//! The energy ledger (docs/physics.md, "Energy ledger", paper eqs. 15–19).
 //!
 //! Kinetic, potential and elastic energy are state functions, summed when read. Dissipation is
 //! booked on the particles as it happens, every step; energy that leaves with removed particles

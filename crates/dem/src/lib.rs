@@ -1,6 +1,7 @@
 //! The discrete element engine of raceway: spheres, linear spring-dashpot contacts with
 //! tangential history and Coulomb friction, plane walls, a Verlet neighbour list, velocity-Verlet
-//! integration and an energy ledger (DESIGN §2.1–2.2, paper eqs. 7–13 and 19).
+//! integration and an energy ledger (docs/physics.md, "Particles and contacts", paper eqs. 7–13 and
+//! 19).
 //!
 //! Knows nothing of gas or scenarios: the coupler and the run loop live in `sim`.
 

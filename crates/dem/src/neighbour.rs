@@ -176,7 +176,8 @@ pub struct NeighbourList {
     pub partner: Vec<u32>,
     /// Row of each pair (its first particle), so pair loops need no row search.
     pub first: Vec<u32>,
-    /// Tangential spring δ_t of each pair (DESIGN §2.1), zero while not in contact.
+    /// Tangential spring δ_t of each pair (docs/physics.md, "Particles and contacts"), zero while
+    /// not in contact.
     pub history: Vec<DVec3>,
     /// Pairs where slot `j` is the partner: `rev_pairs[rev_offsets[j]..rev_offsets[j+1]]`.
     pub rev_offsets: Vec<u32>,
@@ -367,6 +368,40 @@ impl NeighbourList {
         std::mem::swap(&mut self.partner, &mut self.old_partner);
         std::mem::swap(&mut self.history, &mut self.old_history);
         self.set_half_skins(pos, old_of_new);
+        let (h0, reach) = self.bin_fast(pos, radius);
+        let search = Search {
+            grid: &self.grid,
+            fast_grid: &self.fast_grid,
+            fast: &self.fast,
+            pos,
+            radius,
+            half: &self.half_skin,
+            h0,
+            reach,
+        };
+        search_rows(
+            &search,
+            &mut self.offsets,
+            &mut self.row_scratch,
+            &mut self.partner,
+        );
+        let total = self.partner.len();
+        self.first.clear();
+        self.first.resize(total, 0);
+        for_each_row(&mut self.first, &self.offsets, 0, &|i, row| {
+            row.fill(i as u32)
+        });
+        self.carry_springs(old_of_new);
+        self.reverse_index(n);
+        self.pos_at_build.clear();
+        self.pos_at_build.extend_from_slice(pos);
+        self.builds += 1;
+    }
+
+    /// The fast particles (a half-skin above the base) binned in their own grid; returns the
+    /// base half-skin and the reach of a search, the largest radius plus the largest half-skin.
+    fn bin_fast(&mut self, pos: &[DVec3], radius: &[f64]) -> (f64, f64) {
+        let n = pos.len();
         let h0 = 0.5 * self.skin;
         let rmax = radius.iter().copied().fold(0.0, f64::max);
         let hmax = self.half_skin.iter().copied().fold(h0, f64::max);
@@ -381,100 +416,50 @@ impl NeighbourList {
             self.fast_grid
                 .bin(&self.fast_pos, lo, hi, 2.0 * (rmax + hmax));
         }
-        let search = Search {
-            grid: &self.grid,
-            fast_grid: &self.fast_grid,
-            fast: &self.fast,
-            pos,
-            radius,
-            half: &self.half_skin,
-            h0,
-            reach: rmax + hmax,
-        };
+        (h0, rmax + hmax)
+    }
 
-        // Pass 1: search each row once, into a scratch of ROW_CAPACITY places per row, sorted.
-        self.offsets.clear();
-        self.offsets.resize(n + 1, 0);
-        self.row_scratch.resize(n * ROW_CAPACITY, 0);
-        self.offsets[1..]
-            .par_iter_mut()
-            .zip(self.row_scratch.par_chunks_mut(ROW_CAPACITY))
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(i, (count, row))| {
-                let mut c = 0;
-                search.row(i, |j| {
-                    if c < ROW_CAPACITY {
-                        row[c] = j as u32;
-                    }
-                    c += 1;
-                });
-                row[..c.min(ROW_CAPACITY)].sort_unstable();
-                *count = c as u32;
-            });
-        for i in 0..n {
-            self.offsets[i + 1] += self.offsets[i];
-        }
-
-        // Pass 2: copy the rows into place (rows are disjoint, so in parallel); a row too long for
-        // the scratch (a large sphere among small ones) is searched again.
-        let total = self.offsets[n] as usize;
-        self.partner.clear();
-        self.partner.resize(total, 0);
-        let scratch = &self.row_scratch;
-        for_each_row(&mut self.partner, &self.offsets, 0, &|i, row| {
-            if row.len() <= ROW_CAPACITY {
-                row.copy_from_slice(&scratch[i * ROW_CAPACITY..i * ROW_CAPACITY + row.len()]);
-                return;
-            }
-            let mut k = 0;
-            search.row(i, |j| {
-                row[k] = j as u32;
-                k += 1;
-            });
-            row.sort_unstable();
-        });
-
-        self.first.clear();
-        self.first.resize(total, 0);
-        for_each_row(&mut self.first, &self.offsets, 0, &|i, row| {
-            row.fill(i as u32)
-        });
-
-        // Carry the tangential springs over.
+    /// The tangential springs of the pairs of the previous list carried over to the new one
+    /// (zero for a new pair); `old_of_new` as in [`build`](Self::build).
+    fn carry_springs(&mut self, old_of_new: Option<&[u32]>) {
+        let total = self.partner.len();
         self.history.clear();
         self.history.resize(total, DVec3::ZERO);
-        if !self.old_partner.is_empty() {
-            let (old_offsets, old_partner, old_history) =
-                (&self.old_offsets, &self.old_partner, &self.old_history);
-            let lookup = |a: u32, b: u32| -> DVec3 {
-                if a == u32::MAX || b == u32::MAX {
-                    return DVec3::ZERO;
-                }
-                let (a, b) = (a.min(b) as usize, a.max(b));
-                if a + 1 >= old_offsets.len() {
-                    return DVec3::ZERO;
-                }
-                let range = old_offsets[a] as usize..old_offsets[a + 1] as usize;
-                match old_partner[range.clone()].binary_search(&b) {
-                    Ok(k) => old_history[range.start + k],
-                    Err(_) => DVec3::ZERO,
-                }
-            };
-            let partner = &self.partner;
-            for_each_row(&mut self.history, &self.offsets, 0, &|i, row| {
-                let start = self.offsets[i] as usize;
-                for (k, h) in row.iter_mut().enumerate() {
-                    let j = partner[start + k];
-                    *h = match old_of_new {
-                        None => lookup(i as u32, j),
-                        Some(map) => lookup(map[i], map[j as usize]),
-                    };
-                }
-            });
+        if self.old_partner.is_empty() {
+            return;
         }
+        let (old_offsets, old_partner, old_history) =
+            (&self.old_offsets, &self.old_partner, &self.old_history);
+        let lookup = |a: u32, b: u32| -> DVec3 {
+            if a == u32::MAX || b == u32::MAX {
+                return DVec3::ZERO;
+            }
+            let (a, b) = (a.min(b) as usize, a.max(b));
+            if a + 1 >= old_offsets.len() {
+                return DVec3::ZERO;
+            }
+            let range = old_offsets[a] as usize..old_offsets[a + 1] as usize;
+            match old_partner[range.clone()].binary_search(&b) {
+                Ok(k) => old_history[range.start + k],
+                Err(_) => DVec3::ZERO,
+            }
+        };
+        let (partner, offsets) = (&self.partner, &self.offsets);
+        for_each_row(&mut self.history, offsets, 0, &|i, row| {
+            let start = offsets[i] as usize;
+            for (k, h) in row.iter_mut().enumerate() {
+                let j = partner[start + k];
+                *h = match old_of_new {
+                    None => lookup(i as u32, j),
+                    Some(map) => lookup(map[i], map[j as usize]),
+                };
+            }
+        });
+    }
 
-        // Reverse index, in pair order so that gathers are deterministic.
+    /// The reverse index of the pairs, in pair order so that gathers are deterministic.
+    fn reverse_index(&mut self, n: usize) {
+        let total = self.partner.len();
         self.rev_offsets.clear();
         self.rev_offsets.resize(n + 1, 0);
         for &j in &self.partner {
@@ -492,10 +477,6 @@ impl NeighbourList {
             self.rev_pairs[*slot as usize] = p as u32;
             *slot += 1;
         }
-
-        self.pos_at_build.clear();
-        self.pos_at_build.extend_from_slice(pos);
-        self.builds += 1;
     }
 
     /// The half-skin of every particle from how far it moved since the last build (a new
@@ -561,6 +542,60 @@ fn for_each_row<T: Send>(
         || for_each_row(left, &offsets[..=mid], first_row, f),
         || for_each_row(right, &offsets[mid..], first_row + mid, f),
     );
+}
+
+/// Passes 1 and 2 of a build: each row searched once into a scratch of [`ROW_CAPACITY`] places
+/// per row and sorted, the row lengths summed into `offsets`, then the rows copied into
+/// `partner` (rows are disjoint, so in parallel); a row too long for the scratch (a large sphere
+/// among small ones) is searched again.
+fn search_rows(
+    search: &Search<'_>,
+    offsets: &mut Vec<u32>,
+    row_scratch: &mut Vec<u32>,
+    partner: &mut Vec<u32>,
+) {
+    let n = search.pos.len();
+    offsets.clear();
+    offsets.resize(n + 1, 0);
+    row_scratch.resize(n * ROW_CAPACITY, 0);
+    offsets[1..]
+        .par_iter_mut()
+        .zip(row_scratch.par_chunks_mut(ROW_CAPACITY))
+        .enumerate()
+        .with_min_len(64)
+        .for_each(|(i, (count, row))| {
+            let mut c = 0;
+            search.row(i, |j| {
+                if c < ROW_CAPACITY {
+                    row[c] = j as u32;
+                }
+                c += 1;
+            });
+            row[..c.min(ROW_CAPACITY)].sort_unstable();
+            *count = c as u32;
+        });
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+
+    // Pass 2: copy the rows into place (rows are disjoint, so in parallel); a row too long for
+    // the scratch (a large sphere among small ones) is searched again.
+    let total = offsets[n] as usize;
+    partner.clear();
+    partner.resize(total, 0);
+    let scratch = &*row_scratch;
+    for_each_row(partner, offsets, 0, &|i, row| {
+        if row.len() <= ROW_CAPACITY {
+            row.copy_from_slice(&scratch[i * ROW_CAPACITY..i * ROW_CAPACITY + row.len()]);
+            return;
+        }
+        let mut k = 0;
+        search.row(i, |j| {
+            row[k] = j as u32;
+            k += 1;
+        });
+        row.sort_unstable();
+    });
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub struct Particles {
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inv_mass: Vec<f64>,
-    /// 1/I with I = m d²/10 (solid sphere, DESIGN §2.1).
+    /// 1/I with I = m d²/10 (solid sphere, docs/physics.md, "Particles and contacts").
     pub inv_inertia: Vec<f64>,
     /// Cumulative energy dissipated at this particle's contacts: half of every pair's share,
     /// all of its wall contacts (paper eq. 19). Summed only when the ledger is read.

@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 
-/// Ledger closure (DESIGN §2.2): kinetic + potential + elastic + dissipated is constant while a
-/// bed pours and settles, to within 1% of the energy released.
+/// Ledger closure (docs/physics.md, "Energy ledger"): kinetic + potential + elastic + dissipated is
+/// constant while a bed pours and settles, to within 1% of the energy released.
 #[test]
 fn ledger_closes_on_a_settling_bed() {
     let mut sys = lattice_bed(12, 8, 7);

@@ -1,4 +1,4 @@
-//! Binary impacts against closed-form answers (DESIGN §2.1).
+//! Binary impacts against closed-form answers (docs/physics.md, "Particles and contacts").
 //!
 //! Normal restitution and contact duration of the linear spring-dashpot with reduced-mass
 //! damping, and oblique impact in gross sliding against rigid-body impulse theory.
@@ -94,8 +94,9 @@ fn pair_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
 
 /// A 6 mm sphere against a 12 mm one (eight times its mass), both moving, head on: the rebound
 /// and the contact time are those of the reduced mass M = m_a m_b/(m_a + m_b) (t_c and e of
-/// the relative motion, DESIGN §2.1), and momentum is conserved to round-off. With the smaller
-/// mass in place of M (as the paper's eq. 11 writes m_i), t_c would be 6% longer.
+/// the relative motion, docs/physics.md, "Particles and contacts"), and momentum is conserved to
+/// round-off. With the smaller mass in place of M (as the paper's eq. 11 writes m_i), t_c would be
+/// 6% longer.
 fn unequal_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
     let cfg = config(e, 0.3, [false; 6]);
     let (da, db) = (D, 2.0 * D);

@@ -77,7 +77,7 @@ fn removal_and_insertion_leave_the_total_unchanged() {
 }
 
 /// A settling bed with a few particles taken out and dropped in every 5 ms: the ledger closes
-/// as it does without them (DESIGN §2.2), to 1% of the energy released.
+/// as it does without them (docs/physics.md, "Energy ledger"), to 1% of the energy released.
 #[test]
 fn ledger_closes_with_sinks_and_sources() {
     let mut sys = lattice_bed(10, 8, 5);

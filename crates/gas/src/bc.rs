@@ -1,6 +1,7 @@
 //! Boundary conditions on the six faces of the box, the tuyere, and the pure helpers that go
 //! with it (tuyere velocity from the blast volume, raceway factor).
 
+use crate::grid::Grid;
 use std::fmt;
 use std::str::FromStr;
 
@@ -251,6 +252,80 @@ impl Tuyere {
     pub fn flow(&self) -> TuyereFlow {
         tuyere_flow(self.blast_volume, self.temperature, self.diameter)
     }
+
+    /// Whether the opening fits `grid`: at least two cells along the face's axis, the centre on
+    /// the face's plane (within [`TUYERE_PLANE_TOLERANCE`] of the box's extent), and the whole disc
+    /// on the face (within 1e-9 of a cell, so that a disc exactly as wide as the face fits). The
+    /// solver and the scenario's checks both ask this, so they cannot disagree.
+    pub fn fits(&self, grid: &Grid) -> Result<(), TuyereFault> {
+        let f = self.face;
+        let a = f.axis();
+        if grid.n[a] < 2 {
+            return Err(TuyereFault::TooFewCells { cells: grid.n[a] });
+        }
+        let plane = if f.is_max() { grid.max[a] } else { grid.min[a] };
+        let extent = grid.max[a] - grid.min[a];
+        if (self.center[a] - plane).abs() > TUYERE_PLANE_TOLERANCE * extent {
+            return Err(TuyereFault::OffPlane { plane });
+        }
+        let r = 0.5 * self.diameter;
+        for d in (0..3).filter(|&d| d != a) {
+            let slack = 1e-9 * grid.dx[d];
+            let reach = [self.center[d] - r, self.center[d] + r];
+            if reach[0] < grid.min[d] - slack || reach[1] > grid.max[d] + slack {
+                return Err(TuyereFault::OffFace {
+                    axis: d,
+                    reach,
+                    span: [grid.min[d], grid.max[d]],
+                    // Whether the disc is wider than the face, not merely off-centre.
+                    too_wide: self.diameter > grid.max[d] - grid.min[d] + 2.0 * slack,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How far a tuyere's centre may lie off its face's plane, as a fraction of the box's extent
+/// along the face's axis: rounding in a computed coordinate, not a misplaced tuyere.
+pub const TUYERE_PLANE_TOLERANCE: f64 = 1e-9;
+
+/// Why a tuyere does not fit its grid ([`Tuyere::fits`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TuyereFault {
+    /// Fewer than 2 cells along the face's axis: the jet enters through the inlet cell and needs
+    /// a cell in front of it.
+    TooFewCells { cells: usize },
+    /// The centre is off the face's plane, which lies at `plane` along the face's axis.
+    OffPlane { plane: f64 },
+    /// The opening reaches `reach` along `axis`, beyond the face's `span` there.
+    OffFace {
+        axis: usize,
+        reach: [f64; 2],
+        span: [f64; 2],
+        too_wide: bool,
+    },
+}
+
+impl fmt::Display for TuyereFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TuyereFault::TooFewCells { cells } => write!(
+                f,
+                "needs at least 2 cells along its face's axis, the grid has {cells}"
+            ),
+            TuyereFault::OffPlane { plane } => {
+                write!(f, "the centre is not on the face's plane at {plane}")
+            }
+            TuyereFault::OffFace {
+                axis, reach, span, ..
+            } => write!(
+                f,
+                "the opening reaches {} .. {} along axis {axis}, beyond the face's {} .. {}",
+                reach[0], reach[1], span[0], span[1]
+            ),
+        }
+    }
 }
 
 /// What a tuyere delivers at full blast.
@@ -264,7 +339,7 @@ pub struct TuyereFlow {
     pub velocity: f64,
 }
 
-/// Tuyere velocity from the blast volume (DESIGN §2.3).
+/// Tuyere velocity from the blast volume (docs/physics.md, "Gas").
 ///
 /// `blast_volume` is in Nm³/s (0 °C, 101.325 kPa). The blast is taken at ambient pressure
 /// (101.325 kPa) and temperature `temperature` (K), so the ideal gas law gives
@@ -279,8 +354,8 @@ pub fn tuyere_flow(blast_volume: f64, temperature: f64, diameter: f64) -> Tuyere
     }
 }
 
-/// Raceway factor RF = ρ_g u_g²/(ρ_p g d_p) (dimensionless; DESIGN §2.6). `g` is the magnitude of
-/// gravity.
+/// Raceway factor RF = ρ_g u_g²/(ρ_p g d_p) (dimensionless; docs/physics.md, "Reference numbers").
+/// `g` is the magnitude of gravity.
 pub fn raceway_factor(gas_density: f64, u_g: f64, particle_density: f64, g: f64, d_p: f64) -> f64 {
     gas_density * u_g * u_g / (particle_density * g * d_p)
 }
@@ -414,7 +489,8 @@ mod tests {
     #[test]
     fn raceway_factor_by_hand() {
         // ρ_g = 1.293, u_g = 283.97 m/s, ρ_p = 1000, g = 9.81, d_p = 6 mm:
-        // 1.293·283.97²/(1000·9.81·0.006) = 104 266/58.86 = 1771.4 (DESIGN §2.6: "about 1800").
+        // 1.293·283.97²/(1000·9.81·0.006) = 104 266/58.86 = 1771.4 (docs/physics.md, "Reference
+        // numbers": "about 1800").
         let rf = raceway_factor(1.293, 283.97, 1000.0, 9.81, 0.006);
         assert!(close(rf, 1771.4, 1e-3), "{rf}");
     }

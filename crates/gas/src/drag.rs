@@ -1,9 +1,10 @@
-//! Interphase drag closures of the paper (eqs. 4–6), exactly as DESIGN §2.4 writes them.
+//! Interphase drag closures of the paper (eqs. 4–6), as docs/physics.md ("Drag and forces")
+//! writes them.
 //!
 //! All functions are pure. `eps` is the void fraction ε ∈ (0, 1] (values above 1 are treated as
 //! 1: no particles, no drag), `re` the Reynolds number of eq. 6, `d_p` the *drag* diameter D_p.
 //!
-//! How they are used (model A of DESIGN §2.4):
+//! How they are used (docs/physics.md, "Drag and forces"):
 //! - the gas momentum equation for εu carries the source −β(u − v_s)/ρ_g = −ε F_p (u − v_s);
 //!   written per unit of εu that is the drag *rate* K = F_p (1/s), which is what
 //!   [`GasSolver::step`](crate::GasSolver::step) takes per face;
@@ -68,14 +69,15 @@ pub fn fp(eps: f64, re: f64, gas: &GasProps, d_p: f64) -> f64 {
     (1.0 - eps.min(1.0)) * fp_per_solid(eps, re, gas, d_p)
 }
 
-/// Momentum-exchange coefficient β = ρ_g ε F_p, kg/(m³·s) (DESIGN §2.4). Zero at ε ≥ 1.
+/// Momentum-exchange coefficient β = ρ_g ε F_p, kg/(m³·s) (docs/physics.md, "Drag and forces").
+/// Zero at ε ≥ 1.
 pub fn beta(eps: f64, re: f64, gas: &GasProps, d_p: f64) -> f64 {
     gas.density * eps.min(1.0) * fp(eps, re, gas, d_p)
 }
 
 /// Drag of one particle per unit slip, V_p β/(1−ε), kg/s: the particle feels this times (u − v_i)
-/// (paper eq. 14 without its pressure part; DESIGN §2.4 model A). `v_p` is the particle's own
-/// (DEM) volume.
+/// (paper eq. 14 without its pressure part; docs/physics.md, "Drag and forces"). `v_p` is the
+/// particle's own (DEM) volume.
 ///
 /// Finite as ε → 1, where it becomes the single-sphere drag ¾ V_p μ_g C_D Re/D_p²
 /// (3πμ_g D_p for a Stokes sphere with V_p = πD_p³/6).

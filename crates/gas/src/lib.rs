@@ -1,6 +1,6 @@
 //! The gas phase of raceway: a volume-averaged, incompressible, inviscid gas on a staggered (MAC)
 //! grid, advanced with the SOLA method (Hirt, Nichols & Romero 1975, LA-5852), plus the drag
-//! closures of the paper ([`drag`], eqs. 4–6). DESIGN §2.3–2.4.
+//! closures of the paper ([`drag`], eqs. 4–6). docs/physics.md, "The gas and its coupling".
 //!
 //! The crate knows nothing about particles. Every gas step the coupler hands it the void fraction
 //! ε at cell centres (new and old), a drag rate K and a solid velocity v_s per face, and reads back
@@ -43,7 +43,7 @@
 //!
 //! # The equations
 //!
-//! Paper eqs. 1–2, with the drag of DESIGN §2.4 (model A):
+//! Paper eqs. 1–2, with the drag of docs/physics.md, "Drag and forces" (model A):
 //!
 //! ```text
 //! ∂ε/∂t + ∇·(εu) = 0
@@ -192,8 +192,8 @@ pub mod grid;
 mod solver;
 
 pub use bc::{
-    raceway_factor, tuyere_flow, BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFlow,
-    NORMAL_PRESSURE, NORMAL_TEMPERATURE,
+    raceway_factor, tuyere_flow, BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFault,
+    TuyereFlow, NORMAL_PRESSURE, NORMAL_TEMPERATURE, TUYERE_PLANE_TOLERANCE,
 };
 pub use error::GasError;
 pub use grid::{Cell, CellField, FaceField, FaceFields, Field, Grid, Location, X, Y, Z};

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, TuyereFlow};
+use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFault, TuyereFlow};
 use crate::grid::{other_axes, CellField, FaceField, FaceFields, Grid, Raw, X, Y, Z};
 use crate::GasError;
 use momentum::Predictor;
@@ -88,6 +88,114 @@ pub struct GasSolver {
     w: Work,
 }
 
+/// The inflow of the uniform inlets on each face, which faces hold no tangential velocity, and
+/// whether any face lets gas in or out.
+struct Inflow {
+    full_inflow: [Vec<f64>; 6],
+    zero_tangential: [bool; 6],
+    has_outlet: bool,
+    has_inflow: bool,
+}
+
+/// The face conditions of `bcs`, checked, as the inflow at full blast.
+fn face_inflow(grid: &Grid, bcs: &BoundaryConditions) -> Result<Inflow, GasError> {
+    let n = grid.n;
+    let mut inflow = Inflow {
+        full_inflow: std::array::from_fn(|f| {
+            let (b, c) = other_axes(f / 2);
+            vec![0.0; n[b] * n[c]]
+        }),
+        zero_tangential: [false; 6],
+        has_outlet: false,
+        has_inflow: false,
+    };
+    for f in BoxFace::ALL {
+        match &bcs.faces[f.index()] {
+            FaceBc::Wall => {}
+            FaceBc::Inlet { velocity, ramp } => {
+                if !(velocity.is_finite() && *velocity >= 0.0) {
+                    return Err(GasError::Boundary(format!(
+                        "inlet on {f}: velocity = {velocity} must be finite and ≥ 0"
+                    )));
+                }
+                ramp.validate()
+                    .map_err(|m| GasError::Boundary(format!("inlet on {f}: {m}")))?;
+                inflow.full_inflow[f.index()].fill(*velocity);
+                inflow.zero_tangential[f.index()] = true;
+                inflow.has_inflow = true;
+            }
+            FaceBc::Outlet { pressure } => {
+                if !pressure.is_finite() {
+                    return Err(GasError::Boundary(format!(
+                        "outlet on {f}: pressure = {pressure} must be finite"
+                    )));
+                }
+                inflow.has_outlet = true;
+            }
+        }
+    }
+    Ok(inflow)
+}
+
+/// A tuyere's own values: a positive diameter and temperature, a blast volume ≥ 0, a valid ramp.
+fn check_tuyere_values(t: &Tuyere) -> Result<(), String> {
+    if !(t.diameter.is_finite() && t.diameter > 0.0) {
+        return Err(format!("diameter = {} must be positive", t.diameter));
+    }
+    if !(t.blast_volume.is_finite() && t.blast_volume >= 0.0) {
+        return Err(format!(
+            "blast_volume = {} must be finite and ≥ 0",
+            t.blast_volume
+        ));
+    }
+    if !(t.temperature.is_finite() && t.temperature > 0.0) {
+        return Err(format!(
+            "temperature = {} K must be positive",
+            t.temperature
+        ));
+    }
+    t.ramp.validate()
+}
+
+/// The face cells a fitting tuyere opens, each with its share of the opening's area, and the
+/// cell in front of its centre.
+fn tuyere_setup(grid: &Grid, t: &Tuyere) -> TuyereSetup {
+    let (f, n) = (t.face, grid.n);
+    let a = f.axis();
+    let (b, c) = other_axes(a);
+    let r = 0.5 * t.diameter;
+    let mut open = Vec::new();
+    let mut total = 0.0;
+    for jc in 0..n[c] {
+        for jb in 0..n[b] {
+            let x0 = grid.min[b] + jb as f64 * grid.dx[b];
+            let y0 = grid.min[c] + jc as f64 * grid.dx[c];
+            let area = disc_rect_area(
+                (t.center[b], t.center[c]),
+                r,
+                (x0, x0 + grid.dx[b]),
+                (y0, y0 + grid.dx[c]),
+            );
+            if area > 0.0 {
+                open.push((jb, jc, area));
+                total += area;
+            }
+        }
+    }
+    for o in &mut open {
+        o.2 /= total;
+    }
+    let mut front = grid.cell_containing(t.center);
+    front[a] = if f.is_max() { n[a] - 1 } else { 0 };
+    TuyereSetup {
+        face: f,
+        flow: t.flow(),
+        ramp: t.ramp.clone(),
+        open,
+        front,
+    }
+}
+
 impl GasSolver {
     /// A solver at rest (u = 0, p = 0, ε = 1) with the default [`SolaParams`].
     pub fn new(grid: Grid, props: GasProps, bcs: BoundaryConditions) -> Result<Self, GasError> {
@@ -104,125 +212,36 @@ impl GasSolver {
         grid.validate()?;
         props.validate()?;
         params.validate()?;
-        let n = grid.n;
-        let mut full_inflow: [Vec<f64>; 6] = std::array::from_fn(|f| {
-            let (b, c) = other_axes(f / 2);
-            vec![0.0; n[b] * n[c]]
-        });
-        let mut zero_tangential = [false; 6];
-        let mut has_outlet = false;
-        let mut has_inflow = false;
-        for f in BoxFace::ALL {
-            match &bcs.faces[f.index()] {
-                FaceBc::Wall => {}
-                FaceBc::Inlet { velocity, ramp } => {
-                    if !(velocity.is_finite() && *velocity >= 0.0) {
-                        return Err(GasError::Boundary(format!(
-                            "inlet on {f}: velocity = {velocity} must be finite and ≥ 0"
-                        )));
-                    }
-                    ramp.validate()
-                        .map_err(|m| GasError::Boundary(format!("inlet on {f}: {m}")))?;
-                    full_inflow[f.index()]
-                        .iter_mut()
-                        .for_each(|q| *q = *velocity);
-                    zero_tangential[f.index()] = true;
-                    has_inflow = true;
-                }
-                FaceBc::Outlet { pressure } => {
-                    if !pressure.is_finite() {
-                        return Err(GasError::Boundary(format!(
-                            "outlet on {f}: pressure = {pressure} must be finite"
-                        )));
-                    }
-                    has_outlet = true;
-                }
-            }
-        }
+        let Inflow {
+            mut full_inflow,
+            mut zero_tangential,
+            has_outlet,
+            mut has_inflow,
+        } = face_inflow(&grid, &bcs)?;
         let mut tuyeres = Vec::with_capacity(bcs.tuyeres.len());
         for (index, t) in bcs.tuyeres.iter().enumerate() {
             let err = |message: String| GasError::Tuyere { index, message };
             let f = t.face;
-            let a = f.axis();
-            let (b, c) = other_axes(a);
             if bcs.faces[f.index()] != FaceBc::Wall {
                 return Err(err(format!("face {f} must be a wall to hold a tuyere")));
             }
-            if n[a] < 2 {
-                return Err(err(format!(
-                    "needs at least 2 cells along its axis (face {f}), the grid has {}",
-                    n[a]
-                )));
+            check_tuyere_values(t).map_err(err)?;
+            t.fits(&grid).map_err(|fault| match fault {
+                TuyereFault::OffFace { .. } => err(format!(
+                    "opening (center {:?}, diameter {}) extends outside face {f}: {fault}",
+                    t.center, t.diameter
+                )),
+                _ => err(format!("on face {f}: {fault}")),
+            })?;
+            let setup = tuyere_setup(&grid, t);
+            let (b, _) = other_axes(f.axis());
+            for o in &setup.open {
+                full_inflow[f.index()][o.0 + grid.n[b] * o.1] +=
+                    setup.flow.actual_volume_flow * o.2 / grid.face_area(f.axis());
             }
-            if !(t.diameter.is_finite() && t.diameter > 0.0) {
-                return Err(err(format!("diameter = {} must be positive", t.diameter)));
-            }
-            if !(t.blast_volume.is_finite() && t.blast_volume >= 0.0) {
-                return Err(err(format!(
-                    "blast_volume = {} must be finite and ≥ 0",
-                    t.blast_volume
-                )));
-            }
-            if !(t.temperature.is_finite() && t.temperature > 0.0) {
-                return Err(err(format!(
-                    "temperature = {} K must be positive",
-                    t.temperature
-                )));
-            }
-            t.ramp.validate().map_err(err)?;
-            let plane = if f.is_max() { grid.max[a] } else { grid.min[a] };
-            if (t.center[a] - plane).abs() > 1e-6 * grid.dx[a] {
-                return Err(err(format!(
-                    "center {:?} is not on face {f} (coordinate {a} must be {plane})",
-                    t.center
-                )));
-            }
-            let r = 0.5 * t.diameter;
-            for &d in &[b, c] {
-                let slack = 1e-9 * grid.dx[d];
-                if t.center[d] - r < grid.min[d] - slack || t.center[d] + r > grid.max[d] + slack {
-                    return Err(err(format!(
-                        "opening (center {:?}, diameter {}) extends outside face {f}",
-                        t.center, t.diameter
-                    )));
-                }
-            }
-            let mut open = Vec::new();
-            let mut total = 0.0;
-            for jc in 0..n[c] {
-                for jb in 0..n[b] {
-                    let x0 = grid.min[b] + jb as f64 * grid.dx[b];
-                    let y0 = grid.min[c] + jc as f64 * grid.dx[c];
-                    let area = disc_rect_area(
-                        (t.center[b], t.center[c]),
-                        r,
-                        (x0, x0 + grid.dx[b]),
-                        (y0, y0 + grid.dx[c]),
-                    );
-                    if area > 0.0 {
-                        open.push((jb, jc, area));
-                        total += area;
-                    }
-                }
-            }
-            let flow = t.flow();
-            let area_face = grid.face_area(a);
-            for o in &mut open {
-                o.2 /= total;
-                full_inflow[f.index()][o.0 + n[b] * o.1] +=
-                    flow.actual_volume_flow * o.2 / area_face;
-            }
-            let mut front = grid.cell_containing(t.center);
-            front[a] = if f.is_max() { n[a] - 1 } else { 0 };
             zero_tangential[f.index()] = true;
             has_inflow = true;
-            tuyeres.push(TuyereSetup {
-                face: f,
-                flow,
-                ramp: t.ramp.clone(),
-                open,
-                front,
-            });
+            tuyeres.push(setup);
         }
         if has_inflow && !has_outlet {
             return Err(GasError::Boundary(

@@ -1,4 +1,4 @@
-//! Closed-form checks of the gas solver (DESIGN §2.3–2.4).
+//! Closed-form checks of the gas solver (docs/physics.md, "The gas and its coupling").
 
 mod common;
 

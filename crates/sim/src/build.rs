@@ -13,7 +13,7 @@ use glam::DVec3;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// Default time step in contact durations (DESIGN §2.1).
+/// Default time step in contact durations (docs/physics.md, "Particles and contacts").
 pub const STEPS_PER_CONTACT: f64 = 50.0;
 /// Largest time step a user may ask for, in contact durations.
 pub const MAX_DT_OF_CONTACT: f64 = 0.1;

@@ -1,4 +1,5 @@
-//! The coupler between the particles and the gas (DESIGN §2.3–2.4, paper eqs. 3–6 and 14).
+//! The coupler between the particles and the gas (docs/physics.md, "The gas and its coupling",
+//! paper eqs. 3–6 and 14).
 //!
 //! Each exchange with the particles covers N DEM steps (the sub-cycle) and m gas steps of
 //! Δt_g = N·Δt/m (m = [`CouplingParams::substeps`], 1 by default), in this order:

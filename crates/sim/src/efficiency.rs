@@ -1,5 +1,6 @@
 //! The efficiency of the energy transfer from gas to particles, η = E_loss/E_b^in over a window
-//! (paper eqs. 15–19, DESIGN §2.2): the window, the ledger at its two ends, and the report.
+//! (paper eqs. 15–19, docs/physics.md, "Energy ledger"): the window, the ledger at its two ends,
+//! and the report.
 //!
 //! E_loss is the ledger's dissipation (eq. 19, walls included) and E_b^in the blast energy of the
 //! inlets (eq. 18), both accumulated inside the window. Definitions and defaults:
@@ -89,6 +90,24 @@ pub fn window(sc: &Scenario) -> Result<Window, NoWindow> {
     }
 }
 
+/// A run's window, fixed when the run starts (or resumes, perhaps with another end), so that the
+/// step loop does not ask the scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    window: Result<Window, NoWindow>,
+    /// The end of the run, s.
+    end: f64,
+}
+
+impl Plan {
+    pub fn of(sc: &Scenario) -> Self {
+        Plan {
+            window: window(sc),
+            end: sc.run.end_time,
+        }
+    }
+}
+
 /// The cumulative ledger at one step, J (the values of that step's `series.csv` row).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Sample {
@@ -133,28 +152,28 @@ impl Recorder {
     /// the run's last state, see [`Recorder::report`]).
     pub fn observe(
         &mut self,
-        sc: &Scenario,
+        plan: &Plan,
         (system, coupling): (&System, Option<&Coupling>),
         dt: f64,
     ) {
         if self.end.is_some() {
             return;
         }
-        let (Some(c), Ok(w)) = (coupling, window(sc)) else {
+        let (Some(c), Ok(w)) = (coupling, plan.window) else {
             return;
         };
         let t = system.time() + 0.5 * dt;
         if self.start.is_none() && t >= w.from {
             self.start = Some(Sample::of(system, c));
         }
-        if self.start.is_some() && w.to < sc.run.end_time && t >= w.to {
+        if self.start.is_some() && w.to < plan.end && t >= w.to {
             self.end = Some(Sample::of(system, c));
         }
     }
 
     /// η over the window, with its terms, once the run has stopped (`system` is its last state).
-    pub fn report(&self, sc: &Scenario, system: &System, coupling: Option<&Coupling>) -> Report {
-        let w = window(sc);
+    pub fn report(&self, plan: &Plan, system: &System, coupling: Option<&Coupling>) -> Report {
+        let w = plan.window;
         let planned = w.as_ref().ok().map(|w| [w.from, w.to]);
         let none = |reason: String| Report {
             efficiency: None,

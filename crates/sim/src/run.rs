@@ -4,7 +4,7 @@ use crate::build::Prepared;
 use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState, RunStart};
 use crate::coupling::{Coupling, GasFailure};
 use crate::derived::Derived;
-use crate::efficiency::Recorder;
+use crate::efficiency::{Plan, Recorder};
 use crate::model::{Model, StepError};
 use crate::output::{write_json, OutputError, RowSummary, Writers};
 use crate::raceway;
@@ -325,10 +325,11 @@ impl Simulation {
         let mut failure = None;
         let (t_started, mut latest) = (self.model.system.time(), RowSummary::default());
         let probe = self.sc.probes.first().map(|p| p.name.clone());
+        let plan = Plan::of(&self.sc);
         loop {
             let t = self.model.system.time();
             self.efficiency.observe(
-                &self.sc,
+                &plan,
                 (&self.model.system, self.model.coupling.as_ref()),
                 dt,
             );
@@ -541,7 +542,7 @@ fn write_summary(
     start: RunStart,
     failure: Option<&RunError>,
 ) -> Result<(), OutputError> {
-    let eta = efficiency.report(sc, system, coupling);
+    let eta = efficiency.report(&Plan::of(sc), system, coupling);
     // `"initial"` fixed beds are resolved when the blast starts: report what the gas saw.
     let mut derived = derived.clone();
     if let Some(c) = coupling {

@@ -1,5 +1,6 @@
-//! Sources and sinks in the run (DESIGN §2.5): `[[discharge]]` and `[[consume]]` take particles
-//! out at a mass rate, `[[feed]]` puts them in to keep the bed top at the stock level.
+//! Sources and sinks in the run (docs/physics.md, "Sources, sinks and fixed beds"): `[[discharge]]`
+//! and `[[consume]]` take particles out at a mass rate, `[[feed]]` puts them in to keep the bed top
+//! at the stock level.
 //!
 //! They act every [`INTERVAL`] of simulated time, at the first DEM step within half a step of
 //! each multiple of it, before that step. The gas sees the change at its next step: until then

@@ -1,6 +1,6 @@
-//! Closed-form checks of the gas–particle coupling (DESIGN §2.3–2.4): void fraction, momentum
-//! exchange, Ergun through a frozen bed, a fluidised bed carrying its weight, the terminal
-//! velocity of one sphere, and the coupled energy ledger.
+//! Closed-form checks of the gas–particle coupling (docs/physics.md, "The gas and its coupling"):
+//! void fraction, momentum exchange, Ergun through a frozen bed, a fluidised bed carrying its
+//! weight, the terminal velocity of one sphere, and the coupled energy ledger.
 
 mod common;
 
@@ -464,9 +464,9 @@ fn bubbling(u: f64, t: f64, m: usize) -> Prepared {
 
 #[test]
 fn coupled_energy_ledger_closes() {
-    // Kinetic + potential + elastic + dissipated − gas work stays constant (DESIGN §2.2): the
-    // gas force is held over each DEM sub-cycle and its work booked as F·Δx, like gravity's,
-    // whatever the gas steps per sub-cycle.
+    // Kinetic + potential + elastic + dissipated − gas work stays constant (docs/physics.md,
+    // "Energy ledger"): the gas force is held over each DEM sub-cycle and its work booked as F·Δx,
+    // like gravity's, whatever the gas steps per sub-cycle.
     for m in [1, 2] {
         let initial = build(&bubbling_column(1.3, m)).model.system.energy();
         let e = bubbling(1.3, 0.5, m).model.system.energy();

@@ -18,7 +18,8 @@ const D_P: f64 = 0.006;
 /// 0.2 × 0.03 m, a bed about 0.17 m deep, 10 mm cells with one across the slot. The 8 mm tuyere
 /// on x- at z = 0.045 blows 3e-3 Nm³/s from 0.05 s, at full from 0.1 s. Softer springs than the
 /// paper's (4e3 N/m) halve the steps; the bed settles in 0.05 s. The whole blast over the bed's
-/// section is 0.54 m/s, below the 0.84 m/s of minimum fluidisation at 3 mm (DESIGN §2.6).
+/// section is 0.54 m/s, below the 0.84 m/s of minimum fluidisation at 3 mm (docs/physics.md,
+/// "Reference numbers").
 const SLOT: &str = r#"
 [run]
 end_time = 0.4
@@ -64,7 +65,8 @@ ramp = 0.05
 face = "z+"
 "#;
 
-/// Nomura's raceway depth, D_R = 0.315·RF^0.587·D_T with RF = ρ_g u_g²/(ρ_p g d_p) (DESIGN §2.6).
+/// Nomura's raceway depth, D_R = 0.315·RF^0.587·D_T with RF = ρ_g u_g²/(ρ_p g d_p)
+/// (docs/physics.md, "Reference numbers").
 fn nomura() -> f64 {
     let u_g = gas::tuyere_flow(BLAST, 293.15, D_T).velocity;
     let rf = gas::raceway_factor(1.205, u_g, 1000.0, 9.81, D_P);

@@ -1,6 +1,7 @@
-//! Sources, sinks and fixed beds in the run (DESIGN §2.5): discharge and consume rates, a feed
-//! holding the stock level, the ledger with particles coming and going, and the gas through
-//! fixed beds (a plenum under a fluidised bed, Ergun through a frozen slab).
+//! Sources, sinks and fixed beds in the run (docs/physics.md, "Sources, sinks and fixed beds"):
+//! discharge and consume rates, a feed holding the stock level, the ledger with particles coming
+//! and going, and the gas through fixed beds (a plenum under a fluidised bed, Ergun through a
+//! frozen slab).
 
 mod common;
 
@@ -145,7 +146,7 @@ fn sinks_hold_their_rates_while_the_feed_keeps_the_level() {
     assert!(fed.top.0 > 0.12 - 0.002 && fed.top.1 < 0.12 + 0.002);
     assert!(unfed.top.0 < 0.12 - 0.004);
     assert!(fed.added > 0.25 * (fed.removed[0] + fed.removed[1]));
-    // The ledger closes with particles coming and going (DESIGN §2.2).
+    // The ledger closes with particles coming and going (docs/physics.md, "Energy ledger").
     assert!(fed.drift.abs() <= 0.01 * fed.dissipated);
 }
 

@@ -95,8 +95,57 @@ fn vtk_reads_what_we_write() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("vtk_reader");
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
+    let written = Written {
+        particles: write_particles(&dir),
+        gas: write_gas(&dir),
+    };
+    let mut files = vec![
+        dir.join("particles_2.vtp"),
+        dir.join("particles_0.vtp"),
+        dir.join("particles_1.vtp"),
+        dir.join("gas_0.vtr"),
+    ];
+    files.push(write_series(&dir));
+    let facts = Facts::read(&python, &files);
+    eprintln!("VTK version {}", facts.get("vtk", "version")[0]);
+    check_particles(&facts, &written.particles);
+    check_gas(&facts, &written.gas);
+    check_series(&facts);
+}
 
-    // Particles: ids beyond i64/f64 precision, negative signed ids, all kinds.
+/// What the test wrote, to compare with what VTK reads.
+struct Written {
+    particles: Particles,
+    gas: Gas,
+}
+
+struct Particles {
+    points: [[f64; 3]; 5],
+    ids: [u64; 5],
+    signed: [i64; 5],
+    diameter: [f64; 5],
+    velocity: [[f64; 3]; 5],
+    omega: [[f64; 3]; 5],
+    temperature: [f32; 5],
+    material: [i32; 5],
+}
+
+struct Gas {
+    nodes: [Vec<f64>; 3],
+    cells: [usize; 3],
+    voidage: Vec<f64>,
+    pressure: Vec<f64>,
+    velocity: Vec<[f64; 3]>,
+}
+
+/// The code each gas cell's voidage carries: its (i, j, k).
+fn code(i: usize, j: usize, k: usize) -> f64 {
+    (100 * i + 10 * j + k) as f64
+}
+
+/// Particles: ids beyond i64/f64 precision, negative signed ids, all kinds; and files of zero and
+/// one point.
+fn write_particles(dir: &Path) -> Particles {
     let points = [
         [0.0, 0.0, 0.0],
         [1.0, 2.0, 3.0],
@@ -150,15 +199,26 @@ fn vtk_reads_what_we_write() {
         ],
     )
     .unwrap();
+    Particles {
+        points,
+        ids,
+        signed,
+        diameter,
+        velocity,
+        omega,
+        temperature,
+        material,
+    }
+}
 
-    // Gas: a non-uniform 3x4x2 grid; each cell's value encodes its (i, j, k).
+/// Gas: a non-uniform 3x4x2 grid; each cell's voidage encodes its (i, j, k).
+fn write_gas(dir: &Path) -> Gas {
     let (x, y, z) = (
         [0.0, 0.1, 0.3, 0.6],
         [0.0, 1.0, 2.0, 4.0, 8.0],
         [-1.0, 0.0, 0.5],
     );
     let (nx, ny, nz) = (3, 4, 2);
-    let code = |i: usize, j: usize, k: usize| (100 * i + 10 * j + k) as f64;
     let mut voidage = Vec::new();
     for k in 0..nz {
         for j in 0..ny {
@@ -184,8 +244,17 @@ fn vtk_reads_what_we_write() {
         ],
     )
     .unwrap();
+    Gas {
+        nodes: [x.to_vec(), y.to_vec(), z.to_vec()],
+        cells: [nx, ny, nz],
+        voidage,
+        pressure,
+        velocity: gas_velocity,
+    }
+}
 
-    // Series: written, partly dropped by a "resume" at t = 0.1, then extended.
+/// A series written, partly dropped by a "resume" at t = 0.1, then extended; returns its path.
+fn write_series(dir: &Path) -> std::path::PathBuf {
     let pvd = dir.join("particles.pvd");
     let mut series = PvdSeries::new(&pvd);
     series.push(0.0, "particles_0.vtp").unwrap();
@@ -195,11 +264,20 @@ fn vtk_reads_what_we_write() {
         .unwrap();
     let mut series = PvdSeries::open_existing(&pvd, 0.1).unwrap();
     series.push(0.2, "particles_2.vtp").unwrap();
+    pvd
+}
 
-    let facts = Facts::read(&python, &[vtp, empty, single, vtr, pvd]);
-    eprintln!("VTK version {}", facts.get("vtk", "version")[0]);
-
-    // --- particles_2.vtp
+fn check_particles(facts: &Facts, w: &Particles) {
+    let Particles {
+        points,
+        ids,
+        signed,
+        diameter,
+        velocity,
+        omega,
+        temperature,
+        material,
+    } = w;
     let f = "particles_2.vtp";
     assert_eq!(facts.count(f, "npoints"), 5);
     assert_eq!(facts.count(f, "nverts"), 5);
@@ -267,14 +345,17 @@ fn vtk_reads_what_we_write() {
         facts.array::<f64>(f, "velocity"),
         (3, "float64".into(), vec![1.0, 2.0, 3.0])
     );
+}
 
-    // --- gas_0.vtr
+fn check_gas(facts: &Facts, w: &Gas) {
+    let ([x, y, z], [nx, ny, nz]) = (&w.nodes, w.cells);
+    let (pressure, gas_velocity) = (&w.pressure, &w.velocity);
     let f = "gas_0.vtr";
     assert_eq!(facts.parsed::<usize>(f, "dims"), [nx + 1, ny + 1, nz + 1]);
     assert_eq!(facts.count(f, "ncells"), nx * ny * nz);
-    assert_eq!(facts.parsed::<f64>(f, "coords_x"), x);
-    assert_eq!(facts.parsed::<f64>(f, "coords_y"), y);
-    assert_eq!(facts.parsed::<f64>(f, "coords_z"), z);
+    assert_eq!(facts.parsed::<f64>(f, "coords_x"), *x);
+    assert_eq!(facts.parsed::<f64>(f, "coords_y"), *y);
+    assert_eq!(facts.parsed::<f64>(f, "coords_z"), *z);
     assert_eq!(facts.array_names(f), ["pressure", "velocity", "voidage"]);
     assert_eq!(
         facts.array::<f64>(f, "pressure"),
@@ -287,14 +368,15 @@ fn vtk_reads_what_we_write() {
     // The documented ordering (x fastest, then y, then z) is VTK's: the cell
     // VTK puts at id c is geometrically cell (i, j, k), and carries its code.
     let (_, _, read_voidage) = facts.array::<f64>(f, "voidage");
+    assert_eq!(read_voidage, w.voidage);
     let centers: Vec<f64> = facts.parsed(f, "cell_centers");
     let locate =
         |nodes: &[f64], c: f64| nodes.windows(2).position(|w| w[0] < c && c < w[1]).unwrap();
     for (id, center) in centers.chunks(3).enumerate() {
         let (i, j, k) = (
-            locate(&x, center[0]),
-            locate(&y, center[1]),
-            locate(&z, center[2]),
+            locate(x, center[0]),
+            locate(y, center[1]),
+            locate(z, center[2]),
         );
         assert_eq!(id, i + nx * (j + ny * k), "cell id of ({i}, {j}, {k})");
         assert_eq!(
@@ -303,8 +385,9 @@ fn vtk_reads_what_we_write() {
             "voidage of cell ({i}, {j}, {k})"
         );
     }
+}
 
-    // --- particles.pvd
+fn check_series(facts: &Facts) {
     let f = "particles.pvd";
     assert_eq!(facts.parsed::<f64>(f, "times"), [0.0, 0.1, 0.2]);
     assert_eq!(

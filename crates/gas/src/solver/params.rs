@@ -12,7 +12,7 @@ pub struct GasProps {
 }
 
 impl GasProps {
-    /// Air at 20 °C (DESIGN §2.6).
+    /// Air at 20 °C (docs/physics.md, "Reference numbers").
     pub const AIR_20C: GasProps = GasProps {
         density: 1.205,
         viscosity: 1.81e-5,

@@ -7,6 +7,15 @@ impl Coupling {
     /// Steps 2–3: ε (into `eps_new`), then K_f and v_s,f from the particles as they are now and
     /// the gas velocity of the last step.
     pub(super) fn sample_particles(&mut self, p: &Particles) {
+        self.spread(p);
+        self.resolve_void_fraction();
+        self.superficial_flux();
+        self.cell_drag();
+        self.face_coefficients();
+    }
+
+    /// Each particle's volume and momentum spread over the cells its footprint covers.
+    fn spread(&mut self, p: &Particles) {
         let grid = self.gas.grid().clone();
         let n = grid.n;
         self.foot.compute(&grid, p);
@@ -48,7 +57,13 @@ impl Coupling {
                     }
                 });
         }
-        // ε from the (optionally smoothed) solid volume, clamped.
+    }
+
+    /// ε from the (optionally smoothed) solid volume, clamped, into `eps_new` and the scratch
+    /// the drag reads it from.
+    fn resolve_void_fraction(&mut self) {
+        let grid = self.gas.grid().clone();
+        let (n, sums) = (grid.n, &mut self.sums);
         let vc = grid.cell_volume();
         sums.scratch.copy_from_slice(&sums.solid);
         smooth(&mut sums.scratch, n, &grid, self.params.smoothing);
@@ -56,20 +71,20 @@ impl Coupling {
             *x = (1.0 - (*x + fixed) / vc).clamp(self.params.min_voidage, 1.0);
         }
         self.eps_new.copy_from_slice(&sums.scratch);
-        let eps: &[f64] = &sums.scratch;
+    }
 
-        // Per cell: the slip of the gas through it (superficial flux of the last gas step over
-        // ε_c, minus the mean solid velocity), Re_c and B_c.
-        let props = *self.gas.props();
-        let d_p = self.params.drag_diameter;
+    /// The superficial velocity ε_f u_f of the last gas step on every face, with the face ε it
+    /// had.
+    fn superficial_flux(&mut self) {
+        let n = self.gas.grid().n;
         let fs: [[usize; 3]; 3] = std::array::from_fn(|a| face_shape(n, a));
         for a in 0..3 {
             self.gas
                 .velocity()
                 .copy_to_face_slice(a, &mut self.u_face[a]);
         }
-        // The superficial velocity ε_f u_f of the last gas step, with the face ε it had. Here and
-        // below, z-planes in parallel: every entry has one writer, so any thread count agrees.
+        // z-planes in parallel, here and in the next two steps: every entry has one writer, so
+        // any thread count agrees.
         for (a, s) in fs.into_iter().enumerate() {
             let (eps_old, u) = (&self.eps_old, &self.u_face[a]);
             let plane = s[0] * s[1];
@@ -85,6 +100,18 @@ impl Coupling {
                     }
                 });
         }
+    }
+
+    /// Per cell: the slip of the gas through it (the superficial flux over ε_c, minus the mean
+    /// solid velocity), Re_c and B_c.
+    fn cell_drag(&mut self) {
+        let n = self.gas.grid().n;
+        let layer = n[0] * n[1];
+        let fs: [[usize; 3]; 3] = std::array::from_fn(|a| face_shape(n, a));
+        let props = *self.gas.props();
+        let d_p = self.params.drag_diameter;
+        let sums = &self.sums;
+        let eps: &[f64] = &sums.scratch;
         let (flux, solid, fixed, momentum) =
             (&self.flux_face, &sums.solid, &self.fixed, &sums.momentum);
         self.cell_b
@@ -115,9 +142,18 @@ impl Coupling {
                     }
                 }
             });
+    }
 
-        // Per face: C_f, W_f, then K_f and v_s,f for the solver, with the new ε.
+    /// Per face: C_f, W_f, then K_f and v_s,f for the solver, with the new ε.
+    fn face_coefficients(&mut self) {
+        let grid = self.gas.grid().clone();
+        let n = grid.n;
+        let fs: [[usize; 3]; 3] = std::array::from_fn(|a| face_shape(n, a));
+        let props = *self.gas.props();
         let vc = grid.cell_volume();
+        let sums = &self.sums;
+        let eps: &[f64] = &sums.scratch;
+        let (solid, fixed, momentum) = (&sums.solid, &self.fixed, &sums.momentum);
         let cell_b = &self.cell_b;
         for a in 0..3 {
             let s = fs[a];

@@ -120,6 +120,19 @@ impl Inlet {
             None => Ramp::linear(self.start, self.ramp),
         }
     }
+
+    /// The gas crate's tuyere, for a complete tuyere: what the checks ask to fit the grid and
+    /// what the solver is given.
+    pub(super) fn tuyere(&self) -> Option<Tuyere> {
+        Some(Tuyere {
+            face: self.face.into(),
+            center: self.center?,
+            diameter: self.diameter?,
+            blast_volume: self.blast_volume?,
+            temperature: self.temperature(),
+            ramp: self.ramp(),
+        })
+    }
 }
 
 /// The largest value of a schedule: the inlet's full flow.
@@ -252,12 +265,11 @@ impl From<Face> for BoxFace {
 }
 
 impl Gas {
-    /// The grid of `cells` over the box `min`..`max`, built as `gas::Grid::new` does (the same dx,
-    /// bit for bit), without its `Result`: the counts and the box are checked before this is used.
-    pub(super) fn grid(&self, min: [f64; 3], max: [f64; 3]) -> Grid {
+    /// The grid of `cells` over the box `min`..`max`: the gas solver's own, which refuses no
+    /// cells along an axis and an empty box.
+    pub(super) fn grid(&self, min: [f64; 3], max: [f64; 3]) -> Result<Grid, gas::GasError> {
         let n = self.cells.map(|c| usize::try_from(c).unwrap_or(0));
-        let dx = std::array::from_fn(|a| (max[a] - min[a]) / n[a] as f64);
-        Grid { n, min, max, dx }
+        Grid::new(n, min, max)
     }
 
     fn params(&self) -> SolaParams {
@@ -312,34 +324,25 @@ impl Scenario {
     /// `gas::GasSolver::with_params(grid, props, bcs, params)` accepts them.
     pub fn gas_setup(&self) -> Option<GasSetup> {
         let g = self.gas.as_ref()?;
-        let grid = g.grid(self.domain.min, self.domain.max);
+        let grid = g
+            .grid(self.domain.min, self.domain.max)
+            .expect("validated: the cells and the box were checked");
         let mut bcs = BoundaryConditions::walls();
         for inlet in &g.inlet {
             let face = BoxFace::from(inlet.face);
-            match (
-                inlet.velocity,
-                inlet.center,
-                inlet.diameter,
-                inlet.blast_volume,
-            ) {
-                (_, Some(mut center), Some(diameter), Some(blast_volume)) => {
-                    // The checks allow 1e-9 of the domain off the plane; the solver wants it on.
+            match (inlet.velocity, inlet.tuyere()) {
+                (_, Some(mut tuyere)) => {
+                    // A centre a rounding error off the plane (within the tolerance of
+                    // `gas::Tuyere::fits`) is put on it, so that what is printed lies on the face.
                     let a = face.axis();
-                    center[a] = if face.is_max() {
+                    tuyere.center[a] = if face.is_max() {
                         grid.max[a]
                     } else {
                         grid.min[a]
                     };
-                    bcs.tuyeres.push(Tuyere {
-                        face,
-                        center,
-                        diameter,
-                        blast_volume,
-                        temperature: inlet.temperature(),
-                        ramp: inlet.ramp(),
-                    });
+                    bcs.tuyeres.push(tuyere);
                 }
-                (Some(velocity), ..) => {
+                (Some(velocity), None) => {
                     bcs.faces[face.index()] = FaceBc::Inlet {
                         velocity,
                         ramp: inlet.ramp(),
@@ -378,8 +381,11 @@ impl Scenario {
     /// The gas grid's advice for [`Scenario::warnings`]: cells too small for the particles.
     pub(super) fn gas_warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
-        if let Some(g) = &self.gas {
-            let grid = g.grid(self.domain.min, self.domain.max);
+        let grid = self
+            .gas
+            .as_ref()
+            .map(|g| g.grid(self.domain.min, self.domain.max));
+        if let Some(Ok(grid)) = grid {
             let d = self.largest_diameter();
             for a in (0..3).filter(|&a| grid.n[a] > 1) {
                 if grid.dx[a] < MIN_CELLS_PER_DIAMETER * d {

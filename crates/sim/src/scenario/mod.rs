@@ -159,7 +159,7 @@ pub struct Particles {
     /// kg/m^3.
     pub density: f64,
     /// Diameter D_p of the drag closures, m; `None` means `diameter`. Coarse-grained DEM particles
-    /// may be larger than the real ones whose drag they carry (DESIGN.md §2.4).
+    /// may be larger than the real ones whose drag they carry (docs/physics.md, "Drag and forces").
     #[serde(default)]
     pub drag_diameter: Option<f64>,
     /// Positions never change (a fixed bed).
@@ -209,7 +209,8 @@ pub struct Fill {
     pub diameter: Option<f64>,
 }
 
-/// `[contact]`: the linear spring-dashpot laws (DESIGN.md §2.1), particle-particle and particle-wall.
+/// `[contact]`: the linear spring-dashpot laws (docs/physics.md, "Particles and contacts"),
+/// particle-particle and particle-wall.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contact {

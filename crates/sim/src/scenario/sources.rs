@@ -1,5 +1,6 @@
 //! `[[discharge]]`, `[[feed]]`, `[[consume]]` and `[[fixed_bed]]`: where particles leave and
-//! enter the bed, and the gas-only regions beside it (DESIGN §2.5), with their checks.
+//! enter the bed, and the gas-only regions beside it (docs/physics.md, "Sources, sinks and fixed
+//! beds"), with their checks.
 
 use serde::{Deserialize, Serialize};
 
@@ -398,31 +399,7 @@ impl Checker<'_> {
         self.region(&table, bed.min, bed.max)?;
         let (dmin, dmax) = (s.domain.min, s.domain.max);
         let Some(slab) = bed.slab(dmin, dmax) else {
-            let r = bed.reaches(dmin, dmax);
-            let full: Vec<&str> = (0..3)
-                .filter(|&a| r[a].0 && r[a].1)
-                .map(|a| AXES[a])
-                .collect();
-            let why = if full.len() == 3 {
-                "it covers the whole domain and leaves no room for particles".to_owned()
-            } else {
-                format!(
-                    "it spans the whole domain along {}",
-                    if full.is_empty() {
-                        "no axis".to_owned()
-                    } else {
-                        full.join(" and ")
-                    }
-                )
-            };
-            return self.fail(
-                &table,
-                format!(
-                    "a fixed bed must be a slab: span the whole domain along two axes and touch \
-                     one end of the third (e.g. x from 1.5 m to the far side, or a plenum z from \
-                     the bottom to 0.05 m), so that the particles see a smaller box; {why}"
-                ),
-            );
+            return self.fail(&table, not_a_slab(bed.reaches(dmin, dmax)));
         };
         if let Voidage::Value(v) = bed.voidage {
             let key = format!("{table}.voidage");
@@ -437,6 +414,13 @@ impl Checker<'_> {
                 );
             }
         }
+        self.fixed_bed_apart(i, slab)
+    }
+
+    /// A fixed bed overlaps no other fixed bed, source or sink, and no particle starts in it.
+    fn fixed_bed_apart(&self, i: usize, slab: Slab) -> Check {
+        let (s, table) = (self.0, format!("fixed_bed.{i}"));
+        let bed = &s.fixed_beds[i];
         let own = (bed.min, bed.max);
         let others = s.fixed_beds[..i]
             .iter()
@@ -494,6 +478,32 @@ impl Checker<'_> {
         }
         Ok(())
     }
+}
+
+/// Why a fixed bed that reaches the domain's faces as `r` says (per axis: low end, high end) is
+/// not a slab.
+fn not_a_slab(r: [(bool, bool); 3]) -> String {
+    let full: Vec<&str> = (0..3)
+        .filter(|&a| r[a].0 && r[a].1)
+        .map(|a| AXES[a])
+        .collect();
+    let why = if full.len() == 3 {
+        "it covers the whole domain and leaves no room for particles".to_owned()
+    } else {
+        format!(
+            "it spans the whole domain along {}",
+            if full.is_empty() {
+                "no axis".to_owned()
+            } else {
+                full.join(" and ")
+            }
+        )
+    };
+    format!(
+        "a fixed bed must be a slab: span the whole domain along two axes and touch one end of \
+         the third (e.g. x from 1.5 m to the far side, or a plenum z from the bottom to 0.05 m), \
+         so that the particles see a smaller box; {why}"
+    )
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use ::gas::{tuyere_flow, Grid};
+use ::gas::{Grid, TuyereFault};
 
 use super::{ContactParams, Face, Gas, Inlet, Scenario, ScenarioError};
 use crate::memory;
@@ -16,10 +16,6 @@ pub(super) const AXES: [&str; 3] = ["x", "y", "z"];
 /// The most gas cells a scenario may ask for. The solver keeps about 200 bytes per cell, so this is
 /// some 20 GB already; more is a typo, and would fail in the allocator instead of here.
 const MAX_GAS_CELLS: i64 = 100_000_000;
-
-/// How far off its face's plane a tuyere centre may lie, as a fraction of the domain's extent
-/// along the face normal: rounding in a computed coordinate, not a misplaced tuyere.
-const PLANE_TOLERANCE: f64 = 1e-9;
 
 /// Runs every check, in file order; the first failure is returned.
 pub(super) fn check(s: &Scenario) -> Check {
@@ -360,7 +356,9 @@ impl Checker<'_> {
                 ),
             );
         }
-        let grid = g.grid(self.0.domain.min, self.0.domain.max);
+        let grid = g
+            .grid(self.0.domain.min, self.0.domain.max)
+            .map_err(|e| self.0.error("gas.cells", e.to_string()))?;
         for (i, inlet) in g.inlet.iter().enumerate() {
             self.inlet(i, inlet, &grid)?;
         }
@@ -428,65 +426,53 @@ impl Checker<'_> {
         if let Some(t) = inlet.temperature {
             self.positive(&key("temperature"), t)?;
         }
-        let u_g = tuyere_flow(blast_volume, inlet.temperature(), diameter).velocity;
+        let Some(tuyere) = inlet.tuyere() else {
+            return Ok(());
+        };
+        let u_g = tuyere.flow().velocity;
         if !u_g.is_finite() {
             return self.fail(
                 &key("blast_volume"),
                 format!("gives a tuyere velocity of {u_g} m/s through {diameter} m"),
             );
         }
-        let a = face.axis();
-        let name = face.name();
-        if grid.n[a] < 2 {
-            return self.fail(
+        let Err(fault) = tuyere.fits(grid) else {
+            return Ok(());
+        };
+        let (a, name) = (face.axis(), face.name());
+        match fault {
+            TuyereFault::TooFewCells { cells } => self.fail(
                 &format!("gas.cells.{a}"),
                 format!(
-                    "must be at least 2 for the tuyere gas.inlet.{i} on face `{name}`, got {}: the \
-                     jet enters through the inlet cell and needs a cell in front of it",
-                    grid.n[a]
+                    "must be at least 2 for the tuyere gas.inlet.{i} on face `{name}`, got {cells}: \
+                     the jet enters through the inlet cell and needs a cell in front of it"
                 ),
-            );
-        }
-        let plane = if face.is_max() {
-            grid.max[a]
-        } else {
-            grid.min[a]
-        };
-        let extent = grid.max[a] - grid.min[a];
-        if (center[a] - plane).abs() > PLANE_TOLERANCE * extent {
-            return self.fail(
+            ),
+            TuyereFault::OffPlane { plane } => self.fail(
                 &key("center"),
                 format!(
                     "{center:?} is not on face `{name}`: its {} must be {plane}, the plane of the face",
                     AXES[a]
                 ),
-            );
+            ),
+            TuyereFault::OffFace {
+                axis,
+                reach,
+                span,
+                too_wide,
+            } => self.fail(
+                &key(if too_wide { "diameter" } else { "center" }),
+                format!(
+                    "the opening (center {center:?}, diameter {diameter}) reaches {} = {} .. {} \
+                     but face `{name}` spans {} .. {}: the tuyere is off its face or larger than it",
+                    AXES[axis],
+                    rounded(reach[0]),
+                    rounded(reach[1]),
+                    span[0],
+                    span[1]
+                ),
+            ),
         }
-        let r = 0.5 * diameter;
-        for d in (0..3).filter(|&d| d != a) {
-            // The gas solver's own slack, so that the two checks agree to the last bit.
-            let slack = 1e-9 * grid.dx[d];
-            if center[d] - r < grid.min[d] - slack || center[d] + r > grid.max[d] + slack {
-                let at = if diameter > grid.max[d] - grid.min[d] + 2.0 * slack {
-                    "diameter"
-                } else {
-                    "center"
-                };
-                return self.fail(
-                    &key(at),
-                    format!(
-                        "the opening (center {center:?}, diameter {diameter}) reaches {} = {} .. {} \
-                         but face `{name}` spans {} .. {}: the tuyere is off its face or larger than it",
-                        AXES[d],
-                        rounded(center[d] - r),
-                        rounded(center[d] + r),
-                        grid.min[d],
-                        grid.max[d]
-                    ),
-                );
-            }
-        }
-        Ok(())
     }
 
     /// A face takes at most one uniform inlet or outlet, and a tuyere only a face that has neither

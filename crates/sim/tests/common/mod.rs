@@ -5,7 +5,7 @@
 use sim::build::{prepare, Prepared};
 use sim::scenario::parse_str;
 
-/// Air at 20 °C (DESIGN §2.6).
+/// Air at 20 °C (docs/physics.md, "Reference numbers").
 pub const AIR_RHO: f64 = 1.205;
 pub const AIR_MU: f64 = 1.81e-5;
 pub const G: f64 = 9.81;
