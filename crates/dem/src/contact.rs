@@ -73,6 +73,24 @@ pub struct NormalResponse {
     pub power: f64,
 }
 
+/// Laws that can be built from material constants: how a scenario's `ContactParams` become a
+/// law, alike for pairs and for walls.
+pub trait FromParams {
+    fn from_params(p: &ContactParams) -> Self;
+}
+
+impl FromParams for LinearSpringDashpot {
+    fn from_params(p: &ContactParams) -> Self {
+        Self::new(p)
+    }
+}
+
+impl FromParams for MindlinCoulomb {
+    fn from_params(p: &ContactParams) -> Self {
+        Self::new(p)
+    }
+}
+
 /// A normal contact law.
 pub trait NormalLaw: Sync + Send + Copy {
     /// `overlap` (negative when apart), `closing` = relative normal speed (positive when

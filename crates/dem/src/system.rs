@@ -1,7 +1,8 @@
 //! The DEM model: particles, walls, contacts and the velocity-Verlet step.
 
 use crate::contact::{
-    reduced_mass, ContactParams, LinearSpringDashpot, MindlinCoulomb, NormalLaw, TangentialLaw,
+    reduced_mass, ContactParams, FromParams, LinearSpringDashpot, MindlinCoulomb, NormalLaw,
+    TangentialLaw,
 };
 use crate::first_bad::FirstBad;
 use crate::ledger::{sum_fixed_order, Energy};
@@ -104,23 +105,6 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     /// Whether any external force has been set, so that DEM-only runs skip its bookkeeping.
     has_external: bool,
     lost: u64,
-}
-
-/// Laws that can be built from material constants.
-pub trait FromParams {
-    fn from_params(p: &ContactParams) -> Self;
-}
-
-impl FromParams for LinearSpringDashpot {
-    fn from_params(p: &ContactParams) -> Self {
-        Self::new(p)
-    }
-}
-
-impl FromParams for MindlinCoulomb {
-    fn from_params(p: &ContactParams) -> Self {
-        Self::new(p)
-    }
 }
 
 /// The particle–wall laws of the six faces.

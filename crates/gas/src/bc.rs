@@ -190,22 +190,64 @@ impl Ramp {
                     p[0], p[1]
                 ));
             }
-            if k > 0 && p[0] < self.schedule[k - 1][0] {
-                return Err(format!(
-                    "schedule point {k} at t = {} comes before the one ahead of it",
-                    p[0]
-                ));
-            }
-            if k > 1 && p[0] == self.schedule[k - 2][0] {
-                return Err(format!(
-                    "schedule points {} to {k} share t = {}: a step takes two points",
-                    k - 2,
-                    p[0]
-                ));
-            }
         }
-        Ok(())
+        schedule_order(&self.schedule).map_err(|fault| format!("schedule {fault}"))
     }
+}
+
+/// What is wrong with the times of a schedule's points ([`schedule_order`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScheduleFault {
+    /// Point `point` comes before the point ahead of it.
+    Decreasing {
+        point: usize,
+        time: f64,
+        before: f64,
+    },
+    /// Points `first` to `first + 2` share one time: a step takes two points, a third says
+    /// nothing the interpolation could use.
+    ThreeAtOnce { first: usize, time: f64 },
+}
+
+impl fmt::Display for ScheduleFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ScheduleFault::Decreasing {
+                point,
+                time,
+                before,
+            } => write!(
+                f,
+                "point {point} at {time} s comes before point {} at {before} s: times must not \
+                 decrease",
+                point - 1
+            ),
+            ScheduleFault::ThreeAtOnce { first, time } => write!(
+                f,
+                "points {first} to {} share {time} s: a step takes two points, not three",
+                first + 2
+            ),
+        }
+    }
+}
+
+/// Whether the times of `points` ([time, value] pairs) never decrease and no three share one
+/// time: the order a piecewise-linear schedule needs, whatever its values mean.
+pub fn schedule_order(points: &[[f64; 2]]) -> Result<(), ScheduleFault> {
+    for k in 1..points.len() {
+        let (time, before) = (points[k][0], points[k - 1][0]);
+        if time < before {
+            return Err(ScheduleFault::Decreasing {
+                point: k,
+                time,
+                before,
+            });
+        }
+        if k > 1 && time == points[k - 2][0] {
+            return Err(ScheduleFault::ThreeAtOnce { first: k - 2, time });
+        }
+    }
+    Ok(())
 }
 
 /// The condition on a whole face of the box.

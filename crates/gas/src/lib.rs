@@ -192,8 +192,9 @@ pub mod grid;
 mod solver;
 
 pub use bc::{
-    raceway_factor, tuyere_flow, BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFault,
-    TuyereFlow, NORMAL_PRESSURE, NORMAL_TEMPERATURE, TUYERE_PLANE_TOLERANCE,
+    raceway_factor, schedule_order, tuyere_flow, BoundaryConditions, BoxFace, FaceBc, Ramp,
+    ScheduleFault, Tuyere, TuyereFault, TuyereFlow, NORMAL_PRESSURE, NORMAL_TEMPERATURE,
+    TUYERE_PLANE_TOLERANCE,
 };
 pub use error::GasError;
 pub use grid::{Cell, CellField, FaceField, FaceFields, Field, Grid, Location, X, Y, Z};

@@ -28,7 +28,7 @@ use std::sync::OnceLock;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 12;
+pub const FORMAT: u32 = 13;
 /// The oldest format whose particles are read as a prepared bed. Format 4's neighbour lists
 /// carry no per-particle half-skins.
 const OLDEST_BED_FORMAT: u32 = 5;
@@ -272,6 +272,7 @@ fn parts<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parts<'a>, CheckpointError>
 pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
+    // The format number alone says "older", before the rest of an older header is read.
     if let Some(found) = format_of(&bytes).filter(|&f| f != FORMAT && f >= OLDEST_BED_FORMAT) {
         let path = path.to_path_buf();
         return Err(CheckpointError::Older { path, found });
@@ -293,7 +294,8 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
 /// The particles of a checkpoint of any format since 5 and the Verlet skin they were run with:
 /// a prepared bed that another scenario starts from (`particles.from_checkpoint`). Before
 /// format 11 the body began with the writer's version string; format 12 moved the DEM
-/// configuration and the sources from the loop's state to the model's, after the particles.
+/// configuration and the sources from the loop's state to the model's, after the particles, and
+/// 13 grouped the coupling's fields.
 pub fn read_bed(path: &Path) -> Result<(SystemState, f64), CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
@@ -348,7 +350,7 @@ mod tests {
     }
 
     /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
-    /// 10 (checksum, version string first), 11 and 12 (build in the header), with whatever
+    /// 10 (checksum, version string first), 11 to 13 (build in the header), with whatever
     /// followed the particles left unread; a resume of the older ones is refused as older, and
     /// format 4 is not read at all.
     #[test]
@@ -396,6 +398,7 @@ mod tests {
             (10, file(10, None, &old_body, true)),
             (11, file(11, Some(build()), &new_body, true)),
             (12, file(12, Some(build()), &new_body, true)),
+            (13, file(13, Some(build()), &new_body, true)),
         ] {
             std::fs::write(&path, &bytes).unwrap();
             let (back, skin) = read_bed(&path).unwrap_or_else(|e| panic!("format {format}: {e}"));

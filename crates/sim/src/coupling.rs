@@ -182,16 +182,7 @@ pub struct Coupling {
     fixed: Vec<f64>,
     /// B_c = β/(1−ε) per cell, frozen over the gas step (0 where the cell holds no solid).
     cell_b: Vec<f64>,
-    /// Per face (flat, per axis): the drag's C_f and W_f (the gas loses C_f u_f − W_f), and the
-    /// fixed beds' part of C_f.
-    c_face: [Vec<f64>; 3],
-    w_face: [Vec<f64>; 3],
-    c_fixed: [Vec<f64>; 3],
-    /// K_f, v_s,f, ε_f and the face's control volume in the box, as handed to the gas step.
-    k_face: [Vec<f64>; 3],
-    vs_face: [Vec<f64>; 3],
-    eps_face: [Vec<f64>; 3],
-    cv_face: [Vec<f64>; 3],
+    face: FaceDrag,
     /// Boundary faces where gas flows in at the last force evaluation.
     inflow: [Vec<bool>; 3],
     /// Flat copies of the gas velocity, its superficial value ε_f u_f and ∇p on faces.
@@ -213,11 +204,38 @@ pub struct Coupling {
     #[serde(skip)]
     plane_sums: Vec<[f64; 3]>,
     exchange: Exchange,
-    /// DEM steps in the current exchange interval (the sub-cycle), and how many are left.
+    cycle: SubCycle,
+    tally: Tally,
+}
+
+/// The drag on each face (flat, per axis), from the latest exchange.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct FaceDrag {
+    /// The drag's C_f and W_f (the gas loses C_f u_f − W_f), and the fixed beds' part of C_f.
+    c: [Vec<f64>; 3],
+    w: [Vec<f64>; 3],
+    c_fixed: [Vec<f64>; 3],
+    /// K_f, v_s,f, ε_f and the face's control volume in the box, as handed to the gas step.
+    k: [Vec<f64>; 3],
+    vs: [Vec<f64>; 3],
+    eps: [Vec<f64>; 3],
+    cv: [Vec<f64>; 3],
+}
+
+/// Where the DEM stands in the current exchange interval (the sub-cycle).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SubCycle {
+    /// DEM steps in the sub-cycle, and how many are left.
     block: usize,
     left: usize,
-    /// Time at the start of the current sub-cycle.
+    /// Time at the start of the sub-cycle.
     block_start: f64,
+}
+
+/// What the coupling has counted since the run began.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Tally {
+    /// Blast energy of the inlets, J (paper eq. 18).
     blast_energy: f64,
     unconverged_in_a_row: usize,
     unconverged: u64,
@@ -255,13 +273,13 @@ impl Coupling {
             .chain(&self.cell_dp)
             .all(|v| v.len() == cells);
         let per_face = [
-            &self.c_face,
-            &self.w_face,
-            &self.c_fixed,
-            &self.k_face,
-            &self.vs_face,
-            &self.eps_face,
-            &self.cv_face,
+            &self.face.c,
+            &self.face.w,
+            &self.face.c_fixed,
+            &self.face.k,
+            &self.face.vs,
+            &self.face.eps,
+            &self.face.cv,
             &self.u_face,
             &self.flux_face,
             &self.g_face,
@@ -310,13 +328,15 @@ impl Coupling {
             beds: beds.to_vec(),
             pending,
             cell_b: vec![0.0; cells],
-            c_face: per_face(),
-            w_face: per_face(),
-            c_fixed: per_face(),
-            k_face: per_face(),
-            vs_face: per_face(),
-            eps_face: per_face(),
-            cv_face: per_face(),
+            face: FaceDrag {
+                c: per_face(),
+                w: per_face(),
+                c_fixed: per_face(),
+                k: per_face(),
+                vs: per_face(),
+                eps: per_face(),
+                cv: per_face(),
+            },
             inflow: std::array::from_fn(|a| vec![false; faces(a)]),
             u_face: per_face(),
             flux_face: per_face(),
@@ -328,16 +348,20 @@ impl Coupling {
             chunk_sums: Vec::new(),
             plane_sums: Vec::new(),
             exchange: Exchange::default(),
-            block: 0,
-            left: 0,
-            block_start: system.time(),
-            blast_energy: 0.0,
-            unconverged_in_a_row: 0,
-            unconverged: 0,
-            gas_steps: 0,
-            sweeps: 0,
-            coupling_time: Duration::ZERO,
-            sola_time: Duration::ZERO,
+            cycle: SubCycle {
+                block: 0,
+                left: 0,
+                block_start: system.time(),
+            },
+            tally: Tally {
+                blast_energy: 0.0,
+                unconverged_in_a_row: 0,
+                unconverged: 0,
+                gas_steps: 0,
+                sweeps: 0,
+                coupling_time: Duration::ZERO,
+                sola_time: Duration::ZERO,
+            },
             gas,
         };
         c.sample_particles(&system.particles);
@@ -367,7 +391,7 @@ impl Coupling {
 
     /// Cumulative blast energy of the inlets, J (paper eq. 18; see `Coupling::step_gas`).
     pub fn blast_energy(&self) -> f64 {
-        self.blast_energy
+        self.tally.blast_energy
     }
 
     /// The momentum exchange of the last force evaluation.
@@ -377,17 +401,17 @@ impl Coupling {
 
     /// Gas steps so far and pressure sweeps they took.
     pub fn gas_steps(&self) -> (u64, u64) {
-        (self.gas_steps, self.sweeps)
+        (self.tally.gas_steps, self.tally.sweeps)
     }
 
     /// Gas steps whose pressure iteration hit its cap.
     pub fn unconverged_steps(&self) -> u64 {
-        self.unconverged
+        self.tally.unconverged
     }
 
     /// Wall time in the coupling (void fraction, drag, forces) and in the gas solver.
     pub fn timing(&self) -> [Duration; 2] {
-        [self.coupling_time, self.sola_time]
+        [self.tally.coupling_time, self.tally.sola_time]
     }
 
     /// The gas force on each particle (slot order) of the current sub-cycle.
@@ -406,21 +430,21 @@ impl Coupling {
     /// many DEM steps as fit in m = `substeps` gas steps at the Courant limit, so each of its m
     /// gas steps of (block·Δt)/m keeps within the limit.
     pub fn before_dem_step(&mut self, system: &mut System, dt: f64) -> Result<(), GasFailure> {
-        if self.left == 0 {
+        if self.cycle.left == 0 {
             self.resolve_initial_voidage(&system.particles, system.time());
-            if self.block > 0 {
-                self.step_gas(system, self.block as f64 * dt)?;
+            if self.cycle.block > 0 {
+                self.step_gas(system, self.cycle.block as f64 * dt)?;
             }
             let limit = self.gas.max_stable_dt(&self.eps_old);
-            self.block = if limit.is_finite() {
+            self.cycle.block = if limit.is_finite() {
                 ((self.params.substeps as f64 * limit / dt).floor() as usize).clamp(1, MAX_SUBCYCLE)
             } else {
                 MAX_SUBCYCLE
             };
-            self.left = self.block;
-            self.block_start = system.time();
+            self.cycle.left = self.cycle.block;
+            self.cycle.block_start = system.time();
         }
-        self.left -= 1;
+        self.cycle.left -= 1;
         Ok(())
     }
 
@@ -463,12 +487,12 @@ impl Coupling {
     /// A sub-cycle of one DEM step longer than m gas steps at the Courant limit takes as many
     /// gas steps as the limit needs (up to [`MAX_SUBCYCLE`]; beyond, the run fails).
     fn step_gas(&mut self, system: &mut System, dt_c: f64) -> Result<(), GasFailure> {
-        let t = self.block_start;
+        let t = self.cycle.block_start;
         let t0 = Instant::now();
         self.sample_particles(&system.particles);
         let t1 = Instant::now();
         let mut m = self.params.substeps.max(1);
-        if self.block == 1 {
+        if self.cycle.block == 1 {
             // The gas may need a shorter step than one DEM step: as many as its limit asks.
             let limit = self.gas.max_stable_dt(&self.eps_old);
             let needed = (dt_c / limit).ceil();
@@ -513,45 +537,45 @@ impl Coupling {
                 })?;
             self.count_gas_step(&report, tj + dt_g)?;
             if j + 1 < m {
-                self.blast_energy += dt_g * self.inlet_power(tj + dt_g, &self.eps_between[1]);
+                self.tally.blast_energy += dt_g * self.inlet_power(tj + dt_g, &self.eps_between[1]);
                 self.eps_between.swap(0, 1);
             }
         }
         let t2 = Instant::now();
         std::mem::swap(&mut self.eps_old, &mut self.eps_new);
         self.update_forces(system);
-        self.blast_energy += dt_g * self.inlet_power(t + dt_c, &self.eps_old);
-        self.coupling_time += (t1 - t0) + t2.elapsed();
-        self.sola_time += t2 - t1;
+        self.tally.blast_energy += dt_g * self.inlet_power(t + dt_c, &self.eps_old);
+        self.tally.coupling_time += (t1 - t0) + t2.elapsed();
+        self.tally.sola_time += t2 - t1;
         Ok(())
     }
 
     /// Counts a gas step ending at `t_end` and its sweeps; fails the run after
     /// `max_unconverged_steps` unconverged ones in a row, and warns at the first of a run of them.
     fn count_gas_step(&mut self, report: &StepReport, t_end: f64) -> Result<(), GasFailure> {
-        self.gas_steps += 1;
-        self.sweeps += report.iterations as u64;
+        self.tally.gas_steps += 1;
+        self.tally.sweeps += report.iterations as u64;
         if report.converged {
-            self.unconverged_in_a_row = 0;
+            self.tally.unconverged_in_a_row = 0;
             return Ok(());
         }
-        self.unconverged_in_a_row += 1;
-        self.unconverged += 1;
+        self.tally.unconverged_in_a_row += 1;
+        self.tally.unconverged += 1;
         let what = format!(
             "the pressure iteration did not converge in {} sweeps (max|D| = {:.3e} 1/s, \
              threshold {:.3e} 1/s)",
             report.iterations, report.max_divergence, report.threshold
         );
-        if self.unconverged_in_a_row >= self.params.max_unconverged_steps {
+        if self.tally.unconverged_in_a_row >= self.params.max_unconverged_steps {
             return Err(GasFailure {
                 time: t_end,
                 what: format!(
                     "{what}, {} gas steps in a row (gas.max_unconverged_steps)",
-                    self.unconverged_in_a_row
+                    self.tally.unconverged_in_a_row
                 ),
             });
         }
-        if self.unconverged_in_a_row == 1 {
+        if self.tally.unconverged_in_a_row == 1 {
             eprintln!("warning: t = {t_end:.6e} s: gas {what}");
         }
         Ok(())
@@ -635,8 +659,8 @@ impl Coupling {
                     let inflow = !outlet && inward * u > 0.0;
                     self.inflow[a][f] = inflow;
                     if inflow {
-                        let d = self.c_face[a][f] * u - self.w_face[a][f];
-                        self.g_face[a][f] = -d / (self.eps_face[a][f] * self.cv_face[a][f]);
+                        let d = self.face.c[a][f] * u - self.face.w[a][f];
+                        self.g_face[a][f] = -d / (self.face.eps[a][f] * self.face.cv[a][f]);
                     }
                 }
             }
@@ -686,16 +710,16 @@ impl Coupling {
             let plane = s[0] * s[1];
             let (u, c, w, fix) = (
                 &self.u_face[a],
-                &self.c_face[a],
-                &self.w_face[a],
-                &self.c_fixed[a],
+                &self.face.c[a],
+                &self.face.w[a],
+                &self.face.c_fixed[a],
             );
             let (inflow, e, kf, vs, cv) = (
                 &self.inflow[a],
-                &self.eps_face[a],
-                &self.k_face[a],
-                &self.vs_face[a],
-                &self.cv_face[a],
+                &self.face.eps[a],
+                &self.face.k[a],
+                &self.face.vs[a],
+                &self.face.cv[a],
             );
             self.plane_sums.resize(s[2], [0.0; 3]);
             // Per face plane (gas, boundaries, fixed beds), then summed in plane order.

@@ -121,6 +121,17 @@ impl Scale {
         }
     }
 
+    /// Pixels of the axis's label area: the longest category name (an array value such as
+    /// `[0.05, 0.01, 0.055]` is long) at about 8 pixels a character, with room for the axis
+    /// title; at least what a number needs.
+    fn label_room(&self) -> u32 {
+        let widest = match self {
+            Scale::Category(labels) => labels.iter().map(|l| l.chars().count()).max(),
+            _ => None,
+        };
+        widest.map_or(110, |n| (8 * n as u32 + 50).max(110))
+    }
+
     fn describe(&self, name: &str) -> String {
         match self {
             Scale::Log => format!("{name} (log scale)"),
@@ -355,7 +366,7 @@ impl Picture for RegimeMap {
             .caption(title, title_font())
             .set_label_area_size(
                 LabelAreaPosition::Left,
-                if self.y.is_some() { 110 } else { 20 },
+                self.y.as_ref().map_or(20, Scale::label_room),
             )
             .set_label_area_size(LabelAreaPosition::Bottom, 60)
             .build_cartesian_2d(xr, yr)?;

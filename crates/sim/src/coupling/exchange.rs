@@ -159,13 +159,13 @@ impl Coupling {
             let s = fs[a];
             let plane = s[0] * s[1];
             (
-                self.c_face[a].par_chunks_mut(plane),
-                self.w_face[a].par_chunks_mut(plane),
-                self.c_fixed[a].par_chunks_mut(plane),
-                self.k_face[a].par_chunks_mut(plane),
-                self.vs_face[a].par_chunks_mut(plane),
-                self.cv_face[a].par_chunks_mut(plane),
-                self.eps_face[a].par_chunks_mut(plane),
+                self.face.c[a].par_chunks_mut(plane),
+                self.face.w[a].par_chunks_mut(plane),
+                self.face.c_fixed[a].par_chunks_mut(plane),
+                self.face.k[a].par_chunks_mut(plane),
+                self.face.vs[a].par_chunks_mut(plane),
+                self.face.cv[a].par_chunks_mut(plane),
+                self.face.eps[a].par_chunks_mut(plane),
             )
                 .into_par_iter()
                 .enumerate()
@@ -207,8 +207,8 @@ impl Coupling {
                         }
                     },
                 );
-            self.drag_k.set_axis_from_slice(a, &self.k_face[a]);
-            self.solid_vel.set_axis_from_slice(a, &self.vs_face[a]);
+            self.drag_k.set_axis_from_slice(a, &self.face.k[a]);
+            self.solid_vel.set_axis_from_slice(a, &self.face.vs[a]);
         }
     }
 
@@ -224,7 +224,7 @@ impl Coupling {
             self.grad.copy_to_face_slice(a, &mut self.g_face[a]);
             self.inflow_gradients(a);
             let s = face_shape(n, a);
-            let (u, g, e) = (&self.u_face[a], &self.g_face[a], &self.eps_face[a]);
+            let (u, g, e) = (&self.u_face[a], &self.g_face[a], &self.face.eps[a]);
             let (cell_b, eps_old) = (&self.cell_b, &self.eps_old);
             let layer = n[0] * n[1];
             (

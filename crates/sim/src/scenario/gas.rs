@@ -194,19 +194,10 @@ fn schedule_problem(points: &[[f64; 2]], unit: &str) -> Option<String> {
         if !(v.is_finite() && v >= 0.0) {
             return Some(format!("point {k}: {v} {unit} must be finite and ≥ 0"));
         }
-        if k > 0 && t < points[k - 1][0] {
-            return Some(format!(
-                "point {k} at {t} s comes before point {} at {} s: times must not decrease",
-                k - 1,
-                points[k - 1][0]
-            ));
-        }
-        if k > 1 && t == points[k - 2][0] {
-            return Some(format!(
-                "points {} to {k} share {t} s: a step takes two points, not three",
-                k - 2
-            ));
-        }
+    }
+    // The order of the times is the gas crate's rule, which its ramp checks too.
+    if let Err(fault) = gas::schedule_order(points) {
+        return Some(fault.to_string());
     }
     (schedule_peak(points) == 0.0).then(|| "never blows: every value is 0".to_string())
 }
