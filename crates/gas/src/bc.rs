@@ -295,6 +295,27 @@ impl Tuyere {
         tuyere_flow(self.blast_volume, self.temperature, self.diameter)
     }
 
+    /// The tuyere's own values: a positive diameter and temperature, a blast volume ≥ 0, a valid
+    /// ramp.
+    pub fn check_values(&self) -> Result<(), String> {
+        if !(self.diameter.is_finite() && self.diameter > 0.0) {
+            return Err(format!("diameter = {} must be positive", self.diameter));
+        }
+        if !(self.blast_volume.is_finite() && self.blast_volume >= 0.0) {
+            return Err(format!(
+                "blast_volume = {} must be finite and ≥ 0",
+                self.blast_volume
+            ));
+        }
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return Err(format!(
+                "temperature = {} K must be positive",
+                self.temperature
+            ));
+        }
+        self.ramp.validate()
+    }
+
     /// Whether the opening fits `grid`: at least two cells along the face's axis, the centre on
     /// the face's plane (within [`TUYERE_PLANE_TOLERANCE`] of the box's extent), and the whole disc
     /// on the face (within 1e-9 of a cell, so that a disc exactly as wide as the face fits). The
@@ -434,11 +455,204 @@ impl BoundaryConditions {
     pub fn face(&self, face: BoxFace) -> &FaceBc {
         &self.faces[face.index()]
     }
+
+    /// Whether the gas solver can take these conditions on `grid`: every value in range, every
+    /// tuyere in a wall and fitting the grid ([`Tuyere::fits`]), and an outlet wherever gas comes
+    /// in. The solver asks this, and so do the scenario's checks, which name the key at fault.
+    pub fn validate(&self, grid: &Grid) -> Result<(), BcFault> {
+        let (mut has_inflow, mut has_outlet) = (false, false);
+        for f in BoxFace::ALL {
+            match &self.faces[f.index()] {
+                FaceBc::Wall => {}
+                FaceBc::Inlet { velocity, ramp } => {
+                    let inlet = |message| BcFault::Inlet { face: f, message };
+                    if !(velocity.is_finite() && *velocity >= 0.0) {
+                        return Err(inlet(format!(
+                            "velocity = {velocity} must be finite and ≥ 0"
+                        )));
+                    }
+                    ramp.validate().map_err(inlet)?;
+                    has_inflow = true;
+                }
+                FaceBc::Outlet { pressure } => {
+                    if !pressure.is_finite() {
+                        let pressure = *pressure;
+                        return Err(BcFault::Outlet { face: f, pressure });
+                    }
+                    has_outlet = true;
+                }
+            }
+        }
+        for (index, t) in self.tuyeres.iter().enumerate() {
+            let fault = |message| BcFault::Tuyere { index, message };
+            let f = t.face;
+            if self.faces[f.index()] != FaceBc::Wall {
+                return Err(fault(format!("face {f} must be a wall to hold a tuyere")));
+            }
+            t.check_values().map_err(fault)?;
+            t.fits(grid).map_err(|e| match e {
+                TuyereFault::OffFace { .. } => fault(format!(
+                    "opening (center {:?}, diameter {}) extends outside face {f}: {e}",
+                    t.center, t.diameter
+                )),
+                _ => fault(format!("on face {f}: {e}")),
+            })?;
+            has_inflow = true;
+        }
+        if has_inflow && !has_outlet {
+            return Err(BcFault::NoOutlet);
+        }
+        Ok(())
+    }
+}
+
+/// Why the solver cannot take a set of boundary conditions ([`BoundaryConditions::validate`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum BcFault {
+    /// A uniform inlet's velocity or ramp is out of range.
+    Inlet { face: BoxFace, message: String },
+    /// An outlet's pressure is not finite.
+    Outlet { face: BoxFace, pressure: f64 },
+    /// Tuyere `index` (its position in [`BoundaryConditions::tuyeres`]) is not in a wall, has a
+    /// value out of range, or does not fit the grid.
+    Tuyere { index: usize, message: String },
+    /// Gas comes in (a tuyere or an inlet) but there is no outlet: the incompressible gas has
+    /// nowhere to go.
+    NoOutlet,
+}
+
+impl fmt::Display for BcFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BcFault::Inlet { face, message } => write!(f, "inlet on {face}: {message}"),
+            BcFault::Outlet { face, pressure } => {
+                write!(f, "outlet on {face}: pressure = {pressure} must be finite")
+            }
+            BcFault::Tuyere { index, message } => write!(f, "tuyere {index}: {message}"),
+            BcFault::NoOutlet => write!(
+                f,
+                "there are inlets but no outlet: the incompressible gas has nowhere to go"
+            ),
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An 8 mm tuyere on x- of a 0.1 × 0.02 × 0.1 m box of 10 mm cells.
+    fn slot_tuyere(center: [f64; 3], diameter: f64) -> (Tuyere, Grid) {
+        let grid = Grid::new([10, 2, 10], [0.0; 3], [0.1, 0.02, 0.1]).unwrap();
+        let t = Tuyere {
+            face: BoxFace::XMin,
+            center,
+            diameter,
+            blast_volume: 1e-3,
+            temperature: 293.15,
+            ramp: Ramp::default(),
+        };
+        (t, grid)
+    }
+
+    /// The geometry of a tuyere against hand values: the disc of radius 4 mm centred at y = 4 mm
+    /// just touches the y- edge (allowed), at 3.9 mm it reaches −0.1 mm (refused as off-centre),
+    /// and 21 mm is wider than the 20 mm face; 1e-9 of the 0.1 m box off the plane is rounding,
+    /// 1e-8 is not.
+    #[test]
+    fn a_tuyere_fits_its_face_or_says_why_not() {
+        assert_eq!(
+            slot_tuyere([0.0, 0.004, 0.05], 0.008)
+                .0
+                .fits(&slot_tuyere([0.0; 3], 0.0).1),
+            Ok(())
+        );
+        let (t, g) = slot_tuyere([0.0, 0.0039, 0.05], 0.008);
+        match t.fits(&g) {
+            Err(TuyereFault::OffFace {
+                axis: 1,
+                reach,
+                span,
+                too_wide: false,
+            }) => {
+                assert!((reach[0] + 1e-4).abs() < 1e-12 && (reach[1] - 0.0079).abs() < 1e-12);
+                assert_eq!(span, [0.0, 0.02]);
+            }
+            other => panic!("{other:?}"),
+        }
+        let (t, g) = slot_tuyere([0.0, 0.01, 0.05], 0.021);
+        assert!(matches!(
+            t.fits(&g),
+            Err(TuyereFault::OffFace { too_wide: true, .. })
+        ));
+        let (t, g) = slot_tuyere([0.9e-10, 0.01, 0.05], 0.008);
+        assert_eq!(t.fits(&g), Ok(()));
+        let (t, g) = slot_tuyere([1e-8, 0.01, 0.05], 0.008);
+        assert_eq!(t.fits(&g), Err(TuyereFault::OffPlane { plane: 0.0 }));
+        let one_cell = Grid::new([1, 2, 10], [0.0; 3], [0.1, 0.02, 0.1]).unwrap();
+        assert_eq!(
+            t.fits(&one_cell),
+            Err(TuyereFault::TooFewCells { cells: 1 })
+        );
+    }
+
+    /// Gas that comes in needs a way out, whether through a tuyere or a uniform inlet; a tuyere
+    /// needs a wall; values out of range are named.
+    #[test]
+    fn boundary_conditions_say_what_the_solver_refuses() {
+        let (t, g) = slot_tuyere([0.0, 0.01, 0.05], 0.008);
+        let outlet = FaceBc::Outlet { pressure: 0.0 };
+        let tuyere_only = BoundaryConditions::walls().with_tuyere(t.clone());
+        assert_eq!(tuyere_only.validate(&g), Err(BcFault::NoOutlet));
+        let ok = tuyere_only.clone().with_face(BoxFace::ZMax, outlet.clone());
+        assert_eq!(ok.validate(&g), Ok(()));
+        let on_outlet = ok.clone().with_face(BoxFace::XMin, outlet);
+        assert!(matches!(
+            on_outlet.validate(&g),
+            Err(BcFault::Tuyere { index: 0, .. })
+        ));
+        let bad_outlet = BoundaryConditions::walls()
+            .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: f64::NAN });
+        assert!(matches!(
+            bad_outlet.validate(&g),
+            Err(BcFault::Outlet {
+                face: BoxFace::ZMax,
+                ..
+            })
+        ));
+        let inlet = BoundaryConditions::walls().with_face(
+            BoxFace::ZMin,
+            FaceBc::Inlet {
+                velocity: 1.0,
+                ramp: Ramp::default(),
+            },
+        );
+        assert_eq!(inlet.validate(&g), Err(BcFault::NoOutlet));
+    }
+
+    /// Times may repeat once (a step) but not decrease, and not three times.
+    #[test]
+    fn schedule_order_allows_steps_only() {
+        assert_eq!(
+            schedule_order(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0]]),
+            Ok(())
+        );
+        assert_eq!(
+            schedule_order(&[[0.0, 0.0], [1.0, 0.5], [0.5, 1.0]]),
+            Err(ScheduleFault::Decreasing {
+                point: 2,
+                time: 0.5,
+                before: 1.0
+            })
+        );
+        assert_eq!(
+            schedule_order(&[[0.0, 0.0], [1.0, 0.5], [1.0, 1.0], [1.0, 0.2]]),
+            Err(ScheduleFault::ThreeAtOnce {
+                first: 1,
+                time: 1.0
+            })
+        );
+    }
 
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs()

@@ -41,3 +41,12 @@ impl fmt::Display for GasError {
 }
 
 impl std::error::Error for GasError {}
+
+impl From<crate::bc::BcFault> for GasError {
+    fn from(fault: crate::bc::BcFault) -> Self {
+        match fault {
+            crate::bc::BcFault::Tuyere { index, message } => GasError::Tuyere { index, message },
+            other => GasError::Boundary(other.to_string()),
+        }
+    }
+}

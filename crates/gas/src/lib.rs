@@ -192,8 +192,8 @@ pub mod grid;
 mod solver;
 
 pub use bc::{
-    raceway_factor, schedule_order, tuyere_flow, BoundaryConditions, BoxFace, FaceBc, Ramp,
-    ScheduleFault, Tuyere, TuyereFault, TuyereFlow, NORMAL_PRESSURE, NORMAL_TEMPERATURE,
+    raceway_factor, schedule_order, tuyere_flow, BcFault, BoundaryConditions, BoxFace, FaceBc,
+    Ramp, ScheduleFault, Tuyere, TuyereFault, TuyereFlow, NORMAL_PRESSURE, NORMAL_TEMPERATURE,
     TUYERE_PLANE_TOLERANCE,
 };
 pub use error::GasError;

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFault, TuyereFlow};
+use crate::bc::{BoundaryConditions, BoxFace, FaceBc, Ramp, Tuyere, TuyereFlow};
 use crate::grid::{other_axes, CellField, FaceField, FaceFields, Grid, Raw, X, Y, Z};
 use crate::GasError;
 use momentum::Predictor;
@@ -88,17 +88,15 @@ pub struct GasSolver {
     w: Work,
 }
 
-/// The inflow of the uniform inlets on each face, which faces hold no tangential velocity, and
-/// whether any face lets gas in or out.
+/// The inflow of the uniform inlets on each face at full blast, and which faces hold no
+/// tangential velocity.
 struct Inflow {
     full_inflow: [Vec<f64>; 6],
     zero_tangential: [bool; 6],
-    has_outlet: bool,
-    has_inflow: bool,
 }
 
-/// The face conditions of `bcs`, checked, as the inflow at full blast.
-fn face_inflow(grid: &Grid, bcs: &BoundaryConditions) -> Result<Inflow, GasError> {
+/// The uniform inlets of validated conditions as the inflow at full blast.
+fn face_inflow(grid: &Grid, bcs: &BoundaryConditions) -> Inflow {
     let n = grid.n;
     let mut inflow = Inflow {
         full_inflow: std::array::from_fn(|f| {
@@ -106,55 +104,14 @@ fn face_inflow(grid: &Grid, bcs: &BoundaryConditions) -> Result<Inflow, GasError
             vec![0.0; n[b] * n[c]]
         }),
         zero_tangential: [false; 6],
-        has_outlet: false,
-        has_inflow: false,
     };
     for f in BoxFace::ALL {
-        match &bcs.faces[f.index()] {
-            FaceBc::Wall => {}
-            FaceBc::Inlet { velocity, ramp } => {
-                if !(velocity.is_finite() && *velocity >= 0.0) {
-                    return Err(GasError::Boundary(format!(
-                        "inlet on {f}: velocity = {velocity} must be finite and ≥ 0"
-                    )));
-                }
-                ramp.validate()
-                    .map_err(|m| GasError::Boundary(format!("inlet on {f}: {m}")))?;
-                inflow.full_inflow[f.index()].fill(*velocity);
-                inflow.zero_tangential[f.index()] = true;
-                inflow.has_inflow = true;
-            }
-            FaceBc::Outlet { pressure } => {
-                if !pressure.is_finite() {
-                    return Err(GasError::Boundary(format!(
-                        "outlet on {f}: pressure = {pressure} must be finite"
-                    )));
-                }
-                inflow.has_outlet = true;
-            }
+        if let FaceBc::Inlet { velocity, .. } = &bcs.faces[f.index()] {
+            inflow.full_inflow[f.index()].fill(*velocity);
+            inflow.zero_tangential[f.index()] = true;
         }
     }
-    Ok(inflow)
-}
-
-/// A tuyere's own values: a positive diameter and temperature, a blast volume ≥ 0, a valid ramp.
-fn check_tuyere_values(t: &Tuyere) -> Result<(), String> {
-    if !(t.diameter.is_finite() && t.diameter > 0.0) {
-        return Err(format!("diameter = {} must be positive", t.diameter));
-    }
-    if !(t.blast_volume.is_finite() && t.blast_volume >= 0.0) {
-        return Err(format!(
-            "blast_volume = {} must be finite and ≥ 0",
-            t.blast_volume
-        ));
-    }
-    if !(t.temperature.is_finite() && t.temperature > 0.0) {
-        return Err(format!(
-            "temperature = {} K must be positive",
-            t.temperature
-        ));
-    }
-    t.ramp.validate()
+    inflow
 }
 
 /// The face cells a fitting tuyere opens, each with its share of the opening's area, and the
@@ -212,27 +169,14 @@ impl GasSolver {
         grid.validate()?;
         props.validate()?;
         params.validate()?;
+        bcs.validate(&grid)?;
         let Inflow {
             mut full_inflow,
             mut zero_tangential,
-            has_outlet,
-            mut has_inflow,
-        } = face_inflow(&grid, &bcs)?;
+        } = face_inflow(&grid, &bcs);
         let mut tuyeres = Vec::with_capacity(bcs.tuyeres.len());
-        for (index, t) in bcs.tuyeres.iter().enumerate() {
-            let err = |message: String| GasError::Tuyere { index, message };
+        for t in &bcs.tuyeres {
             let f = t.face;
-            if bcs.faces[f.index()] != FaceBc::Wall {
-                return Err(err(format!("face {f} must be a wall to hold a tuyere")));
-            }
-            check_tuyere_values(t).map_err(err)?;
-            t.fits(&grid).map_err(|fault| match fault {
-                TuyereFault::OffFace { .. } => err(format!(
-                    "opening (center {:?}, diameter {}) extends outside face {f}: {fault}",
-                    t.center, t.diameter
-                )),
-                _ => err(format!("on face {f}: {fault}")),
-            })?;
             let setup = tuyere_setup(&grid, t);
             let (b, _) = other_axes(f.axis());
             for o in &setup.open {
@@ -240,13 +184,7 @@ impl GasSolver {
                     setup.flow.actual_volume_flow * o.2 / grid.face_area(f.axis());
             }
             zero_tangential[f.index()] = true;
-            has_inflow = true;
             tuyeres.push(setup);
-        }
-        if has_inflow && !has_outlet {
-            return Err(GasError::Boundary(
-                "there are inlets but no outlet: the incompressible gas has nowhere to go".into(),
-            ));
         }
         let zeros = FaceFields::zeros(&grid);
         let w = Work {

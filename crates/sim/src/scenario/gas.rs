@@ -263,6 +263,43 @@ impl Gas {
         Grid::new(n, min, max)
     }
 
+    /// The inlets and outlets as the gas crate's boundary conditions on `grid`, tuyeres in file
+    /// order of the tuyere entries (uniform inlets skipped): that order is the gas crate's tuyere
+    /// index.
+    pub(super) fn boundary_conditions(&self, grid: &Grid) -> BoundaryConditions {
+        let mut bcs = BoundaryConditions::walls();
+        for inlet in &self.inlet {
+            let face = BoxFace::from(inlet.face);
+            match (inlet.velocity, inlet.tuyere()) {
+                (_, Some(mut tuyere)) => {
+                    // A centre a rounding error off the plane (within the tolerance of
+                    // `gas::Tuyere::fits`) is put on it, so that what is printed lies on the face.
+                    let a = face.axis();
+                    tuyere.center[a] = if face.is_max() {
+                        grid.max[a]
+                    } else {
+                        grid.min[a]
+                    };
+                    bcs.tuyeres.push(tuyere);
+                }
+                (Some(velocity), None) => {
+                    bcs.faces[face.index()] = FaceBc::Inlet {
+                        velocity,
+                        ramp: inlet.ramp(),
+                    };
+                }
+                // Rejected by the checks: neither kind, or an incomplete tuyere.
+                _ => {}
+            }
+        }
+        for outlet in &self.outlet {
+            bcs.faces[BoxFace::from(outlet.face).index()] = FaceBc::Outlet {
+                pressure: outlet.pressure,
+            };
+        }
+        bcs
+    }
+
     fn params(&self) -> SolaParams {
         SolaParams {
             alpha: self.alpha,
@@ -318,36 +355,7 @@ impl Scenario {
         let grid = g
             .grid(self.domain.min, self.domain.max)
             .expect("validated: the cells and the box were checked");
-        let mut bcs = BoundaryConditions::walls();
-        for inlet in &g.inlet {
-            let face = BoxFace::from(inlet.face);
-            match (inlet.velocity, inlet.tuyere()) {
-                (_, Some(mut tuyere)) => {
-                    // A centre a rounding error off the plane (within the tolerance of
-                    // `gas::Tuyere::fits`) is put on it, so that what is printed lies on the face.
-                    let a = face.axis();
-                    tuyere.center[a] = if face.is_max() {
-                        grid.max[a]
-                    } else {
-                        grid.min[a]
-                    };
-                    bcs.tuyeres.push(tuyere);
-                }
-                (Some(velocity), None) => {
-                    bcs.faces[face.index()] = FaceBc::Inlet {
-                        velocity,
-                        ramp: inlet.ramp(),
-                    };
-                }
-                // Rejected by the checks: neither kind, or an incomplete tuyere.
-                _ => {}
-            }
-        }
-        for outlet in &g.outlet {
-            bcs.faces[BoxFace::from(outlet.face).index()] = FaceBc::Outlet {
-                pressure: outlet.pressure,
-            };
-        }
+        let bcs = g.boundary_conditions(&grid);
         Some(GasSetup {
             grid,
             props: GasProps {

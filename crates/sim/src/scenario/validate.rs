@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use ::gas::{Grid, TuyereFault};
+use ::gas::{BcFault, Grid, TuyereFault};
 
 use super::{ContactParams, Face, Gas, Inlet, Scenario, ScenarioError};
 use crate::memory;
@@ -366,15 +366,17 @@ impl Checker<'_> {
             self.finite(&format!("gas.outlet.{i}.pressure"), outlet.pressure)?;
         }
         self.gas_faces(g)?;
-        if !g.inlet.is_empty() && g.outlet.is_empty() {
-            return self.fail_missing(
+        // The solver's own rules, which the key checks above anticipate for every value.
+        match g.boundary_conditions(&grid).validate(&grid) {
+            Ok(()) => Ok(()),
+            Err(BcFault::NoOutlet) => self.fail_missing(
                 "gas.outlet",
                 "gas",
                 "there are inlets but no [[gas.outlet]]: the incompressible gas has nowhere to go"
                     .to_owned(),
-            );
+            ),
+            Err(fault) => self.fail("gas", fault.to_string()),
         }
-        Ok(())
     }
 
     /// One `[[gas.inlet]]`: exactly one kind, then its values.
