@@ -331,3 +331,58 @@ fn newton_third_law_and_momentum() {
         assert!((p - p0).length() < 1e-15);
     }
 }
+
+/// The stick regime, dynamically: a sphere released at rest on the floor under gravity tilted by
+/// θ = 20° (the floor is an incline). With μ = 0.3 above (2/7)·tan θ = 0.104 the tangential
+/// spring holds the contact point and the sphere rolls without slipping, accelerating at
+/// (5/7)·g·sin θ = 2.396 m/s² with v = ω r; with μ = 0.05 below it the contact slides and the
+/// sphere accelerates at g(sin θ − μ cos θ) = 2.894 m/s², spun by the friction μ m g cos θ
+/// alone, dω/dt = 5 μ g cos θ/(2r) (a solid sphere, I = m d²/10).
+#[test]
+fn a_sphere_rolls_down_an_incline_when_friction_holds_and_slides_when_not() {
+    let (theta, g) = (20f64.to_radians(), 9.81);
+    let r = 0.5 * D;
+    for (mu, rolls) in [(0.3, true), (0.05, false)] {
+        let mut walls = [false; 6];
+        walls[4] = true;
+        let mut cfg = config(0.5, mu, walls);
+        cfg.gravity = DVec3::new(g * theta.sin(), 0.0, -g * theta.cos());
+        // Resting on the floor at the static overlap m g cos θ / k.
+        let overlap = mass() * g * theta.cos() / 1.6e4;
+        let start = DVec3::new(-0.4, 0.0, -0.5 + r - overlap);
+        let mut sys: dem::System =
+            dem::System::new(cfg, [particle(0, start, DVec3::ZERO, DVec3::ZERO)]).unwrap();
+        let dt = sys.min_contact_time() / 50.0;
+        // Past the start-up of the tangential spring, then 0.2 s measured.
+        let (t0, t1) = (0.02, 0.22);
+        run_until(&mut sys, dt, 1_000_000, |s| s.time() >= t0);
+        let (v0, w0) = (sys.particles.vel[0].x, sys.particles.omega[0].y);
+        run_until(&mut sys, dt, 1_000_000, |s| s.time() >= t1);
+        let (v1, w1) = (sys.particles.vel[0].x, sys.particles.omega[0].y);
+        let a = (v1 - v0) / (t1 - t0);
+        let alpha = (w1 - w0) / (t1 - t0);
+        let (a_theory, alpha_theory) = if rolls {
+            let a = 5.0 / 7.0 * g * theta.sin();
+            (a, a / r)
+        } else {
+            let a = g * (theta.sin() - mu * theta.cos());
+            (a, 5.0 * mu * g * theta.cos() / (2.0 * r))
+        };
+        println!(
+            "μ = {mu}: a = {a:.4} m/s² ({a_theory:.4}), dω/dt = {alpha:.1} 1/s² ({alpha_theory:.1}), \
+             slip at the end {:.2e} m/s",
+            v1 - w1 * r
+        );
+        assert!((a / a_theory - 1.0).abs() < 2e-3, "μ = {mu}: a = {a}");
+        assert!(
+            (alpha / alpha_theory - 1.0).abs() < 2e-3,
+            "μ = {mu}: dω/dt = {alpha}"
+        );
+        if rolls {
+            assert!(
+                (v1 - w1 * r).abs() < 1e-3 * v1,
+                "rolling, the contact point slips"
+            );
+        }
+    }
+}

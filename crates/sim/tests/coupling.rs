@@ -239,6 +239,40 @@ fn ergun_pressure_drop_through_a_frozen_bed() {
     assert!((0.3..0.5).contains(&mean_eps));
     assert!((dp - expected).abs() <= 0.05 * expected);
     assert!((dp - face_sum).abs() <= 1e-3 * face_sum);
+
+    // A probe (the `pressure_<name>` columns) reads this field: at a cell's centre the cell's
+    // pressure, halfway between two centres their mean, and between two points inside the bed
+    // Ergun's gradient over their distance.
+    let p = |z: f64| gas.pressure_at([0.01, 0.01, z]);
+    let cell = |k: usize| gas.pressure().get(0, 0, k);
+    for k in [k1, k2] {
+        let z = (k as f64 + 0.5) * 0.01;
+        assert!(
+            (p(z) - cell(k)).abs() <= 1e-9 * cell(k).abs(),
+            "centre of layer {k}"
+        );
+    }
+    let midway = 0.5 * (cell(5) + cell(6));
+    assert!((p(0.06) - midway).abs() <= 1e-9 * midway.abs());
+    let probed = p(0.03) - p(0.09);
+    let eps_between = (3..=8).map(|k| eps.get(0, 0, k)).sum::<f64>() / 6.0;
+    let ergun_between = ergun(eps_between, u, d) * 0.06;
+    println!("probes 0.03 and 0.09 m: ΔP = {probed:.4} Pa, Ergun {ergun_between:.4} Pa");
+    assert!((probed - ergun_between).abs() <= 0.05 * ergun_between);
+
+    // The blast energy (paper eq. 18) in the steady state, against (½ρ_g u_i² + p)·V̇ computed
+    // here: the superficial inflow u through the 0.02 × 0.02 m face, V̇ = u·A, the interstitial
+    // velocity u_i = u/ε and the pressure of the cell behind the face.
+    let (eps0, p0) = (eps.get(0, 0, 0), cell(0));
+    let power = (0.5 * AIR_RHO * (u / eps0).powi(2) + p0) * u * 0.02 * 0.02;
+    let (e0, t0) = (c.blast_energy(), m.model.system.time());
+    for _ in 0..500 {
+        step(&mut m);
+    }
+    let c = m.model.coupling.as_ref().unwrap();
+    let booked = (c.blast_energy() - e0) / (m.model.system.time() - t0);
+    println!("blast power: booked {booked:.6e} W, (½ρu² + p)·V̇ = {power:.6e} W");
+    assert!((booked - power).abs() <= 1e-3 * power);
 }
 
 /// What a blown column does, time-averaged over `[from, to]` s.
@@ -386,6 +420,27 @@ fn fluidisation_starts_at_the_ergun_velocity_and_then_carries_the_weight() {
         assert!((above.pressure - 1.0).abs() <= 0.03);
         assert!((above.force - 1.0).abs() <= 0.03);
     }
+}
+
+/// The onset measured, not computed: how much of the bed's weight the gas carries (the
+/// distributor pressure times the area, over the weight) in [`blow`]'s bed at 0.9 and 1.1 times
+/// the textbook u_mf of its packed voidage (Ergun's, [`ergun_umf`]). Below the onset the floor
+/// carries the rest of the weight; above it the gas carries all of it but for the few per cent
+/// of particles raining onto the floor. So the bed lifts between 0.9 and 1.1 u_mf.
+#[test]
+fn the_bed_lifts_between_0_9_and_1_1_of_the_minimum_fluidisation_velocity() {
+    let u_mf = ergun_umf(blow(0.6, 1, 0.3, 0.5, 1).packed_voidage(), 0.003, 1000.0);
+    let carried = |f: f64| blow(f * u_mf, 1, 0.3, 0.6, 1).pressure;
+    let (below, above) = (carried(0.9), carried(1.1));
+    println!(
+        "u_mf = {u_mf:.4} m/s; the gas carries {below:.4} of the weight at 0.9 u_mf, {above:.4} \
+         at 1.1 u_mf"
+    );
+    assert!(below < 0.9, "the gas carries the bed at 0.9 u_mf");
+    assert!(
+        (above - 1.0).abs() <= 0.03,
+        "the gas does not carry the bed at 1.1 u_mf"
+    );
 }
 
 /// Terminal slip of a sphere by Schiller & Naumann (1933), C_D = 24(1 + 0.15 Re^0.687)/Re (paper
