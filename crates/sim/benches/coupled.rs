@@ -36,7 +36,7 @@
 //!    the run's Δt = t_c/50, so that a drift in the machine's load hits both alike.
 
 use sim::build::prepare;
-use sim::coupling::{Coupling, CouplingParams};
+use sim::coupling::Coupling;
 use sim::model::Model;
 use sim::scenario::parse_str;
 use sim::sources::Sources;
@@ -193,16 +193,9 @@ fn from_a_fresh_bed(threads: usize) {
 /// The gas coupled to a settled bed, blast on at full from the start.
 fn coupled(sc: &sim::scenario::Scenario, mut system: dem::System) -> Model {
     let g = sc.gas_setup().expect("the scenario has [gas]");
+    let params = g.coupling_params(sc.domain.gravity);
     let solver = gas::GasSolver::with_params(g.grid, g.props, g.bcs, g.params)
         .unwrap_or_else(|e| panic!("{e}"));
-    let params = CouplingParams {
-        drag_diameter: g.drag_diameter,
-        min_voidage: g.min_voidage,
-        smoothing: g.smoothing,
-        max_unconverged_steps: g.max_unconverged_steps,
-        substeps: g.substeps,
-        gravity: sc.domain.gravity.into(),
-    };
     let coupling = Coupling::new(solver, params, &mut system);
     Model {
         sources: Sources::new(sc, &system),

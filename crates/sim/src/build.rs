@@ -2,7 +2,7 @@
 //! and derived numbers.
 
 use crate::checkpoint;
-use crate::coupling::{initial_bed_voidage, Coupling, CouplingParams, FixedBed, InitialVoidage};
+use crate::coupling::{initial_bed_voidage, Coupling, FixedBed, InitialVoidage};
 use crate::derived::{blast_numbers, Derived};
 use crate::fill::fill_region;
 use crate::model::Model;
@@ -185,16 +185,9 @@ fn coupled_gas(
     system: &mut System,
 ) -> Result<CoupledGas, ScenarioError> {
     let grid = g.grid.clone();
+    let params = g.coupling_params(sc.domain.gravity);
     let solver = gas::GasSolver::with_params(g.grid, g.props, g.bcs, g.params)
         .map_err(|e| sc.error("gas", e.to_string()))?;
-    let params = CouplingParams {
-        drag_diameter: g.drag_diameter,
-        min_voidage: g.min_voidage,
-        smoothing: g.smoothing,
-        max_unconverged_steps: g.max_unconverged_steps,
-        substeps: g.substeps,
-        gravity: sc.domain.gravity.into(),
-    };
     let (beds, pending) = fixed_beds(sc, &grid, system)?;
     Ok(CoupledGas {
         fixed_bed_voidage: beds.iter().map(|b| b.voidage).collect(),

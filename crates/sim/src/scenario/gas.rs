@@ -4,6 +4,7 @@
 //! The checks live in `validate.rs` with the others; they mirror every check of
 //! `gas::GasSolver::with_params`, so that a validated scenario never meets a `GasError` later.
 
+use crate::coupling::CouplingParams;
 use serde::{Deserialize, Serialize};
 
 use ::gas::{BoundaryConditions, BoxFace, FaceBc, GasProps, Grid, Ramp, SolaParams, Tuyere};
@@ -346,6 +347,20 @@ fn default_substeps() -> i64 {
 
 /// The factor of the cell-size warning: a cell should span at least this many particle diameters.
 const MIN_CELLS_PER_DIAMETER: f64 = 1.5;
+
+impl GasSetup {
+    /// The coupling's parameters of this gas, under `gravity` (m/s²).
+    pub fn coupling_params(&self, gravity: [f64; 3]) -> CouplingParams {
+        CouplingParams {
+            drag_diameter: self.drag_diameter,
+            min_voidage: self.min_voidage,
+            smoothing: self.smoothing,
+            max_unconverged_steps: self.max_unconverged_steps,
+            substeps: self.substeps,
+            gravity: gravity.into(),
+        }
+    }
+}
 
 impl Scenario {
     /// The gas solver's inputs, or `None` without `[gas]`. On a validated scenario
