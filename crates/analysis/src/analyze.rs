@@ -100,6 +100,8 @@ pub struct Analysis {
     pub samples: usize,
     pub verdict: Verdict,
     pub reasons: Vec<String>,
+    /// What the verdict does not cover, such as a blast that changes within the window.
+    pub caveats: Vec<String>,
     pub probe: Option<String>,
     pub pressure: Option<SignalStats>,
     pub kinetic_energy: SignalStats,
@@ -197,6 +199,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
     };
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
+    let caveats = caveats(&on_base);
     let correlation = pressure.as_ref().map(|p| {
         correlation(
             &split(&detrend(&p.raw), frame.dt, frame.cutoff).long,
@@ -214,6 +217,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         samples: frame.n,
         verdict,
         reasons,
+        caveats,
         probe: probe.clone(),
         pressure: pressure.as_ref().map(|p| stats(p, &frame)),
         kinetic_energy: stats(&kinetic, &frame),
@@ -258,6 +262,24 @@ fn window_energy(on_base: &dyn Fn(&str) -> Option<Vec<f64>>, n: usize) -> Option
         blast_energy: blast[n - 1] - blast[0],
         dissipated_energy: diss[n - 1] - diss[0],
     })
+}
+
+/// What the verdict does not cover: a blast that changes by more than 1% within the window,
+/// where the verdict and the statistics are of the whole window and not of one blast.
+fn caveats(on_base: &dyn Fn(&str) -> Option<Vec<f64>>) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(blast) = on_base("blast_volume") {
+        let lo = blast.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = blast.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if hi > 0.0 && hi - lo > 0.01 * hi {
+            out.push(format!(
+                "the blast changes within the window, from {lo:.4e} to {hi:.4e} Nm³/s: the verdict \
+                 and the statistics are of the whole window, not of one blast; the blast schedule \
+                 table gives the settled raceway at each held blast"
+            ));
+        }
+    }
+    out
 }
 
 /// A blast and the raceway depth at each row, Nm³/s and m.

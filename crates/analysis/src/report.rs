@@ -70,7 +70,11 @@ fn verdict(a: &Analysis) -> String {
     for r in &a.reasons {
         let _ = writeln!(out, "<li>{}</li>", escape(r));
     }
-    out.push_str("</ul>\n</section>\n");
+    out.push_str("</ul>\n");
+    for c in &a.caveats {
+        let _ = writeln!(out, "<p class=\"caveat\">Caveat: {}</p>", escape(c));
+    }
+    out.push_str("</section>\n");
     out
 }
 
@@ -353,6 +357,8 @@ mod tests {
         for r in &a.reasons {
             assert!(text.contains(&escape(r)), "{r}");
         }
+        // A run at one blast has nothing the verdict leaves out.
+        assert!(a.caveats.is_empty(), "{:?}", a.caveats);
         // The scenario's name is escaped, never raw markup.
         assert!(text.contains("synthetic &lt;slot&gt; &amp; co"));
         assert!(!text.contains("<slot>"));

@@ -124,6 +124,9 @@ fn print_summary(a: &Analysis) {
     for r in &a.reasons {
         println!("  - {r}");
     }
+    for c in &a.caveats {
+        println!("  caveat: {c}");
+    }
     println!("verdict: {}", a.verdict);
 }
 

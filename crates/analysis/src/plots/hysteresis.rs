@@ -155,5 +155,13 @@ mod tests {
         crate::report::write_run(&report, &a, &figures).unwrap();
         let html = std::fs::read_to_string(report).unwrap();
         assert!(html.contains("Blast schedule") && html.contains("Down − up (mm)"));
+        // The window spans all three holds: the verdict is of no one blast, and says so.
+        assert_eq!(a.caveats.len(), 1, "{:?}", a.caveats);
+        assert!(
+            a.caveats[0].contains("from 1.0000e-3 to 2.0000e-3 Nm³/s"),
+            "{}",
+            a.caveats[0]
+        );
+        assert!(html.contains("Caveat: the blast changes within the window"));
     }
 }

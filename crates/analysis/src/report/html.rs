@@ -175,6 +175,7 @@ code { font-family: "DejaVu Sans Mono", ui-monospace, monospace; font-size: 0.92
 .verdict .word { font-size: 2.6rem; font-weight: 700; letter-spacing: 0.04em;
                  text-transform: uppercase; color: var(--none); }
 .verdict ul { margin: 8px 0 0; padding-left: 20px; }
+.verdict p.caveat { margin: 10px 0 0; font-style: italic; color: var(--muted); }
 .verdict.stable { border-color: var(--stable); }
 .verdict.stable .word { color: var(--stable); }
 .verdict.unstable { border-color: var(--unstable); }
