@@ -5,9 +5,11 @@
 mod common;
 
 use common::step;
-use sim::build::prepare;
+use sim::build::{prepare, Prepared};
 use sim::output::{Writers, RACEWAY_COLUMNS, SERIES_COLUMNS};
-use sim::raceway::{burden_descent, cavity, cavity_cells, followed, roof, Cavity, DEFAULT_VOIDAGE};
+use sim::raceway::{
+    burden_descent, cavity, cavity_cells, followed, roof, Cavity, Opening, DEFAULT_VOIDAGE,
+};
 use sim::scenario::parse_str;
 
 const BLAST: f64 = 3e-3; // Nm³/s
@@ -151,7 +153,13 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
     println!("burden descent over the last 0.1 s: mean {mean:.5} m/s, {descent:?}");
     assert!(mean.abs() < 0.1 * v_cavity, "{mean}");
 
-    // The series row carries the same numbers, after the fixed columns.
+    series_row_carries_the_cavity(&m, opening, &found);
+}
+
+/// The series row of `m` carries the cavity `found` and the burden descent above it, after the
+/// fixed columns.
+fn series_row_carries_the_cavity(m: &Prepared, opening: Opening, found: &Cavity) {
+    let c = m.model.coupling.as_ref().unwrap();
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("raceway-row");
     let mut w = Writers::create(
         &dir,
@@ -175,7 +183,7 @@ fn a_tuyere_blows_a_cavity_that_detection_finds() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    let descent = burden_descent(&m.model.system.particles, &opening, roof(&found, &opening));
+    let descent = burden_descent(&m.model.system.particles, &opening, roof(found, &opening));
     let got = &row[SERIES_COLUMNS.len()..];
     assert_eq!(got[..3], [found.depth, found.height, found.volume]);
     assert!(got[3] == descent || (got[3].is_nan() && descent.is_nan()));
