@@ -2,14 +2,14 @@
 
 use crate::build::Prepared;
 use crate::checkpoint::{self, CheckpointError, CheckpointRef, LoopState, RunStart};
-use crate::coupling::{Coupling, GasFailure};
+use crate::coupling::Coupling;
 use crate::derived::Derived;
 use crate::efficiency::{Plan, Recorder};
 use crate::model::{Model, StepError};
 use crate::output::{write_json, OutputError, RowSummary, Writers};
 use crate::raceway;
 use crate::scenario::{Scenario, ScenarioError};
-use dem::{Divergence, Energy};
+use dem::Energy;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -33,8 +33,8 @@ pub struct Progress<'a> {
 /// Why a run stopped early.
 #[derive(Debug)]
 pub enum RunError {
-    Diverged(Divergence),
-    Gas(GasFailure),
+    /// A step could not be taken: a divergence of the particles or a failure of the gas.
+    Step(StepError),
     Output(OutputError),
     /// Stopped on request (Ctrl-C) at this simulated time, after writing a checkpoint.
     Interrupted(f64),
@@ -47,8 +47,7 @@ pub enum RunError {
 impl std::fmt::Display for RunError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            RunError::Diverged(d) => write!(f, "{d}"),
-            RunError::Gas(g) => write!(f, "{g}"),
+            RunError::Step(e) => write!(f, "{e}"),
             RunError::Output(e) => write!(f, "cannot write output: {e}"),
             RunError::Interrupted(t) => write!(
                 f,
@@ -65,10 +64,7 @@ impl std::error::Error for RunError {}
 
 impl From<StepError> for RunError {
     fn from(e: StepError) -> Self {
-        match e {
-            StepError::Gas(g) => RunError::Gas(g),
-            StepError::Diverged(d) => RunError::Diverged(d),
-        }
+        RunError::Step(e)
     }
 }
 
@@ -404,7 +400,7 @@ impl Simulation {
             &self.sc,
             &self.derived,
             (&self.model.system, self.model.coupling.as_ref()),
-            (&outcome, &self.efficiency),
+            (&outcome, &self.efficiency, &plan),
             self.start,
             failure.as_ref(),
         )?;
@@ -538,11 +534,11 @@ fn write_summary(
     sc: &Scenario,
     derived: &Derived,
     (system, coupling): (&dem::System, Option<&Coupling>),
-    (o, efficiency): (&Outcome, &Recorder),
+    (o, efficiency, plan): (&Outcome, &Recorder, &Plan),
     start: RunStart,
     failure: Option<&RunError>,
 ) -> Result<(), OutputError> {
-    let eta = efficiency.report(&Plan::of(sc), system, coupling);
+    let eta = efficiency.report(plan, system, coupling);
     // `"initial"` fixed beds are resolved when the blast starts: report what the gas saw.
     let mut derived = derived.clone();
     if let Some(c) = coupling {
