@@ -119,7 +119,20 @@ enum Command {
     },
 }
 
+/// A reader that goes away (`raceway check … | head`) ends the process quietly, as it ends
+/// `cat`: Rust ignores SIGPIPE, and `println!` would panic on the broken pipe instead. A run's
+/// outputs are written to files, flushed row by row, so a run ended this way resumes as after
+/// SIGKILL.
+fn quit_on_closed_pipe() {
+    // SAFETY: resetting a signal's disposition to its default before any thread starts.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    quit_on_closed_pipe();
     match Cli::parse().command {
         Command::Run {
             scenario,

@@ -681,3 +681,33 @@ fn feeds_smaller_particles_set_the_time_step() {
     let dt = check_value(&stdout, "time step");
     assert!((dt - 2.543e-7).abs() < 1e-3 * 2.543e-7, "{dt}");
 }
+
+/// A reader that closes the pipe early (`raceway check … | head -1`) ends the process quietly, as
+/// it would `cat`, instead of a panic on the broken pipe.
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    let scenario = root().join("tests/scenarios/good/tuyere-slot.toml");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raceway"))
+        .arg("check")
+        .arg(&scenario)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start raceway");
+    drop(child.stdout.take());
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    use std::os::unix::process::ExitStatusExt;
+    assert!(
+        status.success() || status.signal() == Some(libc::SIGPIPE),
+        "{status:?}: {stderr}"
+    );
+}

@@ -49,7 +49,13 @@ fn drag_rates(s: &GasSolver, eps: &CellField) -> FaceFields {
     let g = s.grid();
     let k = |a: usize, i: usize, j: usize, l: usize, u: f64| {
         let e = face_eps(g, eps, a, [i, j, l]);
-        drag::fp(e, drag::reynolds(e, u, &AIR, D_P), &AIR, D_P)
+        drag::fp(
+            drag::Closure::Switch,
+            e,
+            drag::reynolds(e, u, &AIR, D_P),
+            &AIR,
+            D_P,
+        )
     };
     FaceFields {
         x: FaceField::from_fn(g, |i, j, l| k(0, i, j, l, s.u().get(i, j, l))),

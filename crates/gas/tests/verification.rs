@@ -124,7 +124,15 @@ fn uniform_flow_default_tolerance() {
 /// K_f = F_p(ε_f, Re_f) with Re_f = ε_f ρ|u_f|D_p/μ: the drag rate of the momentum equation.
 fn fixed_bed_drag(s: &GasSolver, eps: f64, d_p: f64) -> FaceFields {
     let g = s.grid();
-    let k = |u: f64| drag::fp(eps, drag::reynolds(eps, u, &AIR, d_p), &AIR, d_p);
+    let k = |u: f64| {
+        drag::fp(
+            drag::Closure::Switch,
+            eps,
+            drag::reynolds(eps, u, &AIR, d_p),
+            &AIR,
+            d_p,
+        )
+    };
     let mut f = FaceFields::zeros(g);
     f.x = gas::FaceField::from_fn(g, |i, j, l| k(s.u().get(i, j, l)));
     f.y = gas::FaceField::from_fn(g, |i, j, l| k(s.v().get(i, j, l)));
@@ -192,7 +200,7 @@ fn wen_yu_pressure_drop() {
     let (eps, u_in, d_p) = (0.9, 1.5, 0.003);
     let (dpdz, _) = bed_pressure_drop(eps, u_in, d_p);
     let re = AIR.density * u_in * d_p / AIR.viscosity;
-    let expected = drag::beta(eps, re, &AIR, d_p) * u_in / (eps * eps);
+    let expected = drag::beta(drag::Closure::Switch, eps, re, &AIR, d_p) * u_in / (eps * eps);
     assert!(rel(dpdz, expected) < 1e-8, "{dpdz} vs {expected}");
 }
 

@@ -28,7 +28,7 @@ use std::sync::OnceLock;
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"RACEWAY\x01";
 /// Bumped whenever the layout of [`Checkpoint`] changes.
-pub const FORMAT: u32 = 13;
+pub const FORMAT: u32 = 14;
 /// The oldest format whose particles are read as a prepared bed. Format 4's neighbour lists
 /// carry no per-particle half-skins.
 const OLDEST_BED_FORMAT: u32 = 5;
@@ -399,6 +399,7 @@ mod tests {
             (11, file(11, Some(build()), &new_body, true)),
             (12, file(12, Some(build()), &new_body, true)),
             (13, file(13, Some(build()), &new_body, true)),
+            (14, file(14, Some(build()), &new_body, true)),
         ] {
             std::fs::write(&path, &bytes).unwrap();
             let (back, skin) = read_bed(&path).unwrap_or_else(|e| panic!("format {format}: {e}"));

@@ -83,6 +83,8 @@ const CHUNK: usize = 1024;
 pub struct CouplingParams {
     /// D_p of the drag law, m (may differ from the DEM diameter).
     pub drag_diameter: f64,
+    /// How the drag law joins Ergun to Wen & Yu.
+    pub drag: drag::Closure,
     /// Lower clamp ε_min of the void fraction.
     pub min_voidage: f64,
     /// Standard deviation of the conservative smoothing of the solid volume, m; 0 = none.

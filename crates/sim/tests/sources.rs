@@ -337,6 +337,33 @@ fn a_fixed_bed_gives_ergun_pressure_drop() {
     assert!(sum.length() <= 1e-12 * ex.on_fixed_beds.length(), "{ex:?}");
 }
 
+/// `gas.drag = "blend"` reaches the coupled drag: a frozen slab at the switch, ε = 0.8, under
+/// U = 0.4 m/s of air through 3 mm spheres (Re = ρUD/μ = 79.8895, C_D = 1.214156) has the mean
+/// of the two laws' gradients. Ergun: 150μ(1−ε)²U/(ε³D²) + 1.75ρ(1−ε)U²/(ε³D) = 53.359375 Pa/m;
+/// Wen & Yu: ¾C_D ρ(1−ε)U² ε^−4.7/D = 33.406320 Pa/m; so 43.382848 Pa/m, or 3.036799 Pa between
+/// the centres of cells 1 and 8.
+#[test]
+fn a_blended_drag_gives_the_mean_of_both_laws_at_the_switch() {
+    let (d, u, eps) = (0.003, 0.4, 0.8);
+    let particles = format!(
+        "[particles]\ndiameter = {d}\ndensity = 1000.0\nfrozen = true\n\
+         [[particles.insert]]\nposition = [0.02, 0.01, 0.25]\n"
+    );
+    let text = column(0.0, 35, &particles, u)
+        .replace("cells = [4, 1, 35]", "cells = [1, 1, 30]\ndrag = \"blend\"")
+        + &format!(
+            "[[fixed_bed]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.04, 0.02, 0.105]\nvoidage = {eps}\n"
+        );
+    let mut m = build(&text);
+    for _ in 0..3000 {
+        step(&mut m);
+    }
+    let c = m.model.coupling.as_ref().unwrap();
+    let dp = c.pressure_at([0.02, 0.01, 0.015]) - c.pressure_at([0.02, 0.01, 0.085]);
+    println!("blended drag at ε = 0.8: ΔP = {dp:.5} Pa, expected 3.036799 Pa");
+    assert!((dp - 3.036_799).abs() <= 1e-3 * 3.036_799, "{dp}");
+}
+
 /// Two columns of three spheres, at x = 0.01 and 0.03 m; `layer(k)` is the k-th one's height and
 /// diameter.
 fn two_columns(layer: impl Fn(usize) -> (f64, f64)) -> String {

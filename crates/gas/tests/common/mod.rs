@@ -15,7 +15,13 @@ pub fn frozen_bed_drag(s: &GasSolver, eps: &CellField, air: &GasProps, k: &mut F
         if e == 1.0 {
             0.0
         } else {
-            drag::fp(e, drag::reynolds(e, u, air, 0.003), air, 0.003)
+            drag::fp(
+                drag::Closure::Switch,
+                e,
+                drag::reynolds(e, u, air, 0.003),
+                air,
+                0.003,
+            )
         }
     };
     let g = s.grid();

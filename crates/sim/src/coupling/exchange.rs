@@ -109,7 +109,7 @@ impl Coupling {
         let layer = n[0] * n[1];
         let fs: [[usize; 3]; 3] = std::array::from_fn(|a| face_shape(n, a));
         let props = *self.gas.props();
-        let d_p = self.params.drag_diameter;
+        let (d_p, closure) = (self.params.drag_diameter, self.params.drag);
         let sums = &self.sums;
         let eps: &[f64] = &sums.scratch;
         let (flux, solid, fixed, momentum) =
@@ -138,7 +138,8 @@ impl Coupling {
                             slip2 += (superficial / e - vs).powi(2);
                         }
                         let re = drag::reynolds(e, slip2.sqrt(), &props, d_p);
-                        out[i + n[0] * j] = drag::particle_coefficient(e, re, &props, d_p, 1.0);
+                        out[i + n[0] * j] =
+                            drag::particle_coefficient(closure, e, re, &props, d_p, 1.0);
                     }
                 }
             });

@@ -59,6 +59,10 @@ pub struct Gas {
     /// Gas steps per exchange with the particles ([`crate::coupling::CouplingParams::substeps`]).
     #[serde(default = "default_substeps")]
     pub substeps: i64,
+    /// How the drag joins Ergun to Wen & Yu: `"switch"` at ε = 0.8 (the paper's eq. 4) or
+    /// `"blend"`.
+    #[serde(default)]
+    pub drag: gas::drag::Closure,
 }
 
 /// `[[gas.inlet]]`: either a uniform inlet over a whole face (`velocity`) or a tuyere (`center`,
@@ -239,6 +243,7 @@ pub struct GasSetup {
     pub substeps: usize,
     /// D_p of the drag closures, m.
     pub drag_diameter: f64,
+    pub drag: gas::drag::Closure,
     /// Name and position of each probe, in file order.
     pub probes: Vec<(String, [f64; 3])>,
 }
@@ -353,6 +358,7 @@ impl GasSetup {
     pub fn coupling_params(&self, gravity: [f64; 3]) -> CouplingParams {
         CouplingParams {
             drag_diameter: self.drag_diameter,
+            drag: self.drag,
             min_voidage: self.min_voidage,
             smoothing: self.smoothing,
             max_unconverged_steps: self.max_unconverged_steps,
@@ -384,6 +390,7 @@ impl Scenario {
             max_unconverged_steps: usize::try_from(g.max_unconverged_steps).unwrap_or(0),
             substeps: usize::try_from(g.substeps).unwrap_or(1),
             drag_diameter: self.drag_diameter(),
+            drag: g.drag,
             probes: self
                 .probes
                 .iter()

@@ -458,6 +458,14 @@ position = [0.1, 0.015, 0.1]
         (0.3, 0.01, 3)
     );
     assert_eq!(g.drag_diameter, 0.003);
+    assert_eq!(
+        g.drag,
+        ::gas::drag::Closure::Switch,
+        "the paper's switch by default"
+    );
+    let blend = parse_str("slot.toml", &text, &["gas.drag=\"blend\"".to_string()]).unwrap();
+    let params = blend.gas_setup().unwrap().coupling_params([0.0; 3]);
+    assert_eq!(params.drag, ::gas::drag::Closure::Blend);
     use ::gas::{BoxFace, FaceBc, Ramp};
     assert_eq!(
         g.bcs.face(BoxFace::ZMin),
