@@ -74,6 +74,30 @@ fn bad_sweeps_exit_2_naming_the_key() {
             "base",
         ),
         (
+            "follower-of-no-axis",
+            format!(
+                "base = '{slot}'\n[axes]\n\"gas.inlet.0.blast_volume\" = [1e-3]\n\
+                 [with.\"gas.inlet.0.ramp\"]\n\"gas.inlet.0.diameter\" = [0.006]\n"
+            ),
+            "[with.\"gas.inlet.0.ramp\"]",
+        ),
+        (
+            "follower-of-another-length",
+            format!(
+                "base = '{slot}'\n[axes]\n\"gas.inlet.0.blast_volume\" = [1e-3, 2e-3]\n\
+                 [with.\"gas.inlet.0.blast_volume\"]\n\"gas.inlet.0.diameter\" = [0.006]\n"
+            ),
+            "[with.\"gas.inlet.0.blast_volume\"] gas.inlet.0.diameter",
+        ),
+        (
+            "follower-out-of-range",
+            format!(
+                "base = '{slot}'\n[axes]\n\"gas.inlet.0.blast_volume\" = [1e-3]\n\
+                 [with.\"gas.inlet.0.blast_volume\"]\n\"gas.inlet.0.diameter\" = [-1.0]\n"
+            ),
+            "[with.\"gas.inlet.0.blast_volume\"] gas.inlet.0.diameter",
+        ),
+        (
             "unknown-top-level-key",
             format!("base = '{slot}'\naxis = 1\n[axes]\n\"gas.inlet.0.blast_volume\" = [1.0]\n"),
             "axis",
@@ -247,6 +271,56 @@ fn emit_slurm_writes_scripts_only() {
             );
         }
     }
+}
+
+/// `[with."AXIS"]`: a follower takes its k-th value with the axis's k-th in every case, and a
+/// follower that changes the bed stops the shared preparation as an axis would.
+#[test]
+fn followers_move_with_their_axis() {
+    let dir = scratch("sweep-with");
+    let emit = |name: &str, follower: &str, values: &str| {
+        let sweep = dir.join(format!("{name}.toml"));
+        let text = slot_study().replace(
+            "[analysis]",
+            &format!("[with.\"gas.inlet.0.blast_volume\"]\n\"{follower}\" = {values}\n[analysis]"),
+        );
+        fs::write(&sweep, text).unwrap();
+        let out_dir = dir.join(name);
+        let out = raceway(&[
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--emit",
+            "slurm",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let script = fs::read_to_string(out_dir.join("sweep.slurm")).unwrap();
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            script,
+            out_dir,
+        )
+    };
+    let (stdout, script, out_dir) = emit("diameter", "gas.inlet.0.diameter", "[0.006, 0.008]");
+    assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
+    for pair in [
+        "gas.inlet.0.blast_volume=0.003 --set gas.inlet.0.diameter=0.006",
+        "gas.inlet.0.blast_volume=0.004 --set gas.inlet.0.diameter=0.008",
+    ] {
+        assert!(script.contains(pair), "{pair} in {script}");
+    }
+    assert!(out_dir.join("prep.slurm").is_file(), "{stdout}");
+    let (stdout, _, out_dir) = emit("friction", "contact.particle.friction", "[0.3, 0.2]");
+    assert!(
+        stdout.contains("the follower `contact.particle.friction` may change the bed"),
+        "{stdout}"
+    );
+    assert!(!out_dir.join("prep.slurm").exists());
 }
 
 /// True for a sweep file: a `base` key before any table.

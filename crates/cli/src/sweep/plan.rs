@@ -117,7 +117,7 @@ fn cases(spec: &Spec, set_args: &[String]) -> Result<Vec<CasePlan>, SpecError> {
         let mut sets = set_args.to_vec();
         let mut labels = Vec::new();
         for (a, &j) in spec.axes.iter().zip(&pick) {
-            sets.push(format!("{}={}", a.key, a.values[j]));
+            sets.extend(a.args(j));
             labels.push(a.labels[j].clone());
         }
         let mut name = case_name(spec, &labels);
@@ -200,16 +200,21 @@ fn blame_base(spec: &Spec, e: &ScenarioError) -> SpecError {
     }
 }
 
-/// A case that does not load: blamed on the axis its key is about, else on the case.
+/// A case that does not load: blamed on the axis or follower its key is about, else on the
+/// case.
 fn blame_case(spec: &Spec, name: &str, e: &ScenarioError) -> SpecError {
-    let axis = e
-        .key
-        .as_deref()
-        .and_then(|k| spec.axes.iter().find(|a| related(&a.key, k)));
-    match axis {
-        Some(a) => spec.error(format!("[axes] {}", a.key), e.to_string()),
-        None => spec.error(format!("case {name}"), e.to_string()),
+    let Some(k) = e.key.as_deref() else {
+        return spec.error(format!("case {name}"), e.to_string());
+    };
+    for a in &spec.axes {
+        if related(&a.key, k) {
+            return spec.error(format!("[axes] {}", a.key), e.to_string());
+        }
+        if let Some(f) = a.followers.iter().find(|f| related(&f.key, k)) {
+            return spec.error(format!("[with.\"{}\"] {}", a.key, f.key), e.to_string());
+        }
     }
+    spec.error(format!("case {name}"), e.to_string())
 }
 
 /// The `[analysis]` cutoff, else 1/4·√(|g|/D_T) of the base scenario's first tuyere (the
@@ -261,11 +266,13 @@ fn after_blast(key: &str) -> bool {
 
 /// The blast start the cases can share a preparation up to, or why they cannot.
 fn shared_start(spec: &Spec, base: &Scenario) -> Result<f64, String> {
-    if let Some(a) = spec.axes.iter().find(|a| !after_blast(&a.key)) {
-        return Err(format!(
-            "the axis `{}` may change the bed before the blast starts",
-            a.key
-        ));
+    for a in &spec.axes {
+        if let Some(k) = a.keys().find(|k| !after_blast(k)) {
+            let what = if k == a.key { "axis" } else { "follower" };
+            return Err(format!(
+                "the {what} `{k}` may change the bed before the blast starts"
+            ));
+        }
     }
     if base.particles.from_checkpoint.is_some() {
         return Err("the base starts from a prepared bed (particles.from_checkpoint)".into());

@@ -8,7 +8,7 @@ use toml_edit::{ImDocument, Item, Value};
 
 /// The top-level keys of a sweep file; any other is an error (a misspelt `[axis]` must not
 /// silently become a study of one case).
-const KEYS: [&str; 5] = ["base", "name", "set", "axes", "analysis"];
+const KEYS: [&str; 6] = ["base", "name", "set", "axes", "with", "analysis"];
 
 /// The keys of `[analysis]`.
 const ANALYSIS_KEYS: [&str; 5] = ["from", "to", "cutoff", "probe", "thresholds"];
@@ -53,6 +53,34 @@ pub struct AxisSpec {
     pub values: Vec<String>,
     /// Each value as a reader writes it (strings without their quotes), for names and tables.
     pub labels: Vec<String>,
+    /// `[with."KEY"]`: other keys that take their k-th value with the axis's k-th, so that one
+    /// axis can move a geometry whose parts must agree (a slot's depth, its fill, its tuyere).
+    pub followers: Vec<Follower>,
+}
+
+/// A key that follows an axis: one value (TOML text) per value of the axis.
+#[derive(Debug, Clone)]
+pub struct Follower {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+impl AxisSpec {
+    /// The `--set` arguments of this axis's `j`-th value: its own key and its followers'.
+    pub fn args(&self, j: usize) -> Vec<String> {
+        std::iter::once(format!("{}={}", self.key, self.values[j]))
+            .chain(
+                self.followers
+                    .iter()
+                    .map(|f| format!("{}={}", f.key, f.values[j])),
+            )
+            .collect()
+    }
+
+    /// Its key and its followers' keys.
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        std::iter::once(self.key.as_str()).chain(self.followers.iter().map(|f| f.key.as_str()))
+    }
 }
 
 /// `[analysis]`: the options of every case's analysis.
@@ -137,7 +165,7 @@ pub fn load(path: &Path) -> Result<Spec, SpecError> {
         None => Vec::new(),
         Some(v) => settings(v).map_err(|(k, m)| err(Some(&k), m))?,
     };
-    let axes = match table.get("axes") {
+    let mut axes = match table.get("axes") {
         None => {
             return Err(err(
                 Some("axes"),
@@ -146,6 +174,19 @@ pub fn load(path: &Path) -> Result<Spec, SpecError> {
         }
         Some(v) => axes(v).map_err(|(k, m)| err(Some(&k), m))?,
     };
+    if let Some(with) = table.get("with") {
+        followers(with, &mut axes).map_err(|(k, m)| err(Some(&k), m))?;
+    }
+    for a in &axes {
+        for f in &a.followers {
+            if sets.iter().any(|s| s.key == f.key) {
+                return Err(err(
+                    Some(&format!("[with.\"{}\"] {}", a.key, f.key)),
+                    "is also in [set]; give it in one of them".into(),
+                ));
+            }
+        }
+    }
     if let Some(a) = axes.iter().find(|a| sets.iter().any(|s| s.key == a.key)) {
         return Err(err(
             Some(&format!("[axes] {}", a.key)),
@@ -290,9 +331,59 @@ fn axes(item: &Item) -> Result<Vec<AxisSpec>, (String, String)> {
             key,
             values,
             labels,
+            followers: Vec::new(),
         });
     }
     Ok(out)
+}
+
+/// `[with."AXIS"]`: per axis, keys with one value for each of the axis's values. A follower may
+/// be neither an axis nor the follower of two axes: each key gets one value per case.
+fn followers(item: &Item, axes: &mut [AxisSpec]) -> Result<(), (String, String)> {
+    let Some(table) = item.as_table_like() else {
+        return Err((
+            "with".into(),
+            "must be a table of [with.\"AXIS\"] tables".into(),
+        ));
+    };
+    for (axis_key, inner) in table.iter() {
+        let section = format!("with.\"{axis_key}\"");
+        let Some(i) = axes.iter().position(|a| a.key == axis_key) else {
+            let known: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+            return Err((
+                format!("[{section}]"),
+                format!(
+                    "is not an axis (quote the axis's whole key); the axes are {}",
+                    known.join(", ")
+                ),
+            ));
+        };
+        let n = axes[i].values.len();
+        for (key, value) in leaves(inner, &section)? {
+            let at = format!("[{section}] {key}");
+            let toml::Value::Array(items) = value else {
+                return Err((
+                    at,
+                    format!("needs a list of {n} values, one per axis value"),
+                ));
+            };
+            if items.len() != n {
+                return Err((
+                    at,
+                    format!(
+                        "has {} values for the axis's {n}; give one per axis value",
+                        items.len()
+                    ),
+                ));
+            }
+            if axes.iter().any(|a| a.keys().any(|k| k == key)) {
+                return Err((at, "is already an axis or follows one".into()));
+            }
+            let values = items.iter().map(toml::Value::to_string).collect();
+            axes[i].followers.push(Follower { key, values });
+        }
+    }
+    Ok(())
 }
 
 /// A value as a reader writes it: a string without quotes, anything else as TOML.
@@ -421,6 +512,33 @@ mod tests {
     }
 
     #[test]
+    fn followers_join_their_axis() {
+        let s = parse(
+            r#"
+            base = "b.toml"
+            [axes]
+            "domain.max.1" = [0.02, 0.03]
+            "gas.inlet.0.diameter" = [0.005]
+            [with."domain.max.1"]
+            "particles.fill.0.count" = [2400, 3600]
+            probe.0.position.1 = [0.01, 0.015]
+            "#,
+        )
+        .unwrap();
+        let depth = &s.axes[0];
+        assert_eq!(
+            depth.args(1),
+            [
+                "domain.max.1=0.03",
+                "particles.fill.0.count=3600",
+                "probe.0.position.1=0.015"
+            ]
+        );
+        assert!(s.axes[1].followers.is_empty());
+        assert_eq!(s.axes[1].args(0), ["gas.inlet.0.diameter=0.005"]);
+    }
+
+    #[test]
     fn bad_files_name_the_key() {
         let cases = [
             ("base = \"b.toml\"\n[axis]\nx = [1]", "axis"),
@@ -435,6 +553,22 @@ mod tests {
             (
                 "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n[analysis]\nthresholds = { nope = 1 }",
                 "[analysis] thresholds.nope",
+            ),
+            (
+                "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n\"c.d\" = [2]\n[with.\"a.b\"]\n\"c.d\" = [3]",
+                "[with.\"a.b\"] c.d",
+            ),
+            (
+                "base = \"b.toml\"\n[set]\n\"c.d\" = 1\n[axes]\n\"a.b\" = [1]\n[with.\"a.b\"]\n\"c.d\" = [3]",
+                "[with.\"a.b\"] c.d",
+            ),
+            (
+                "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n[with.\"a.b\"]\n\"c.d\" = 3",
+                "[with.\"a.b\"] c.d",
+            ),
+            (
+                "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n[with.a.b]\n\"c.d\" = [3]",
+                "[with.\"a\"]",
             ),
         ];
         for (text, key) in cases {
