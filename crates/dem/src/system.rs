@@ -85,8 +85,10 @@ pub struct System<N: NormalLaw = LinearSpringDashpot, T: TangentialLaw = Mindlin
     /// Per-particle sums of the pair pass, zeroed again as the gather reads them.
     acc: Vec<Acc>,
     blocks: Blocks,
-    /// Tangential spring of each particle against each face.
-    wall_history: Vec<[DVec3; FACES]>,
+    /// Tangential spring of each particle against the wall it touches on each axis: a particle
+    /// narrower than the box touches at most one of an axis's two walls, and `wall_touch` says
+    /// which. Half the memory of a spring per face.
+    wall_history: Vec<[DVec3; 3]>,
     /// Bit f set when the spring against face f is loaded, so that idle springs are never read.
     wall_touch: Vec<u8>,
     time: f64,
@@ -137,7 +139,7 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             particles,
             acc: Vec::new(),
             blocks: Blocks::default(),
-            wall_history: vec![[DVec3::ZERO; FACES]; n],
+            wall_history: vec![[DVec3::ZERO; 3]; n],
             wall_touch: vec![0; n],
             time: 0.0,
             steps: 0,
@@ -178,7 +180,9 @@ impl<N: NormalLaw + FromParams, T: TangentialLaw + FromParams> System<N, T> {
             neighbours,
             acc: Vec::new(),
             blocks: Blocks::default(),
-            wall_history: state.wall_history,
+            wall_history: (state.wall_history.iter().zip(&state.wall_touch))
+                .map(|(six, &touch)| state::per_axis(six, touch))
+                .collect(),
             wall_touch: state.wall_touch,
             time: state.time,
             steps: state.steps,
@@ -247,7 +251,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
     pub fn memory_bytes(&self) -> usize {
         let p = &self.particles;
         let v3 = std::mem::size_of::<DVec3>();
-        let per_particle = 6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; FACES]>() + v3 + 2 * 4 + 4;
+        let per_particle = 6 * v3 + 7 * 8 + std::mem::size_of::<[DVec3; 3]>() + v3 + 2 * 4 + 4;
         let per_particle = per_particle + std::mem::size_of::<Acc>();
         let per_pair = v3 + 4 + 4;
         p.len() * per_particle + self.neighbours.pairs() * per_pair
@@ -641,7 +645,15 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         } else {
             0.0
         };
-        spring + self.wall_law[f].1.elastic_energy(self.wall_history[i][f])
+        let loaded = self.wall_touch[i] & (1 << f) != 0;
+        let tangential = if loaded {
+            self.wall_law[f]
+                .1
+                .elastic_energy(self.wall_history[i][f / 2])
+        } else {
+            0.0
+        };
+        spring + tangential
     }
 
     /// Reads the ledger. Sums run in a fixed order, so the result is the same for any thread count.
@@ -716,7 +728,9 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         SystemState {
             particles: particles.clone(),
             neighbours: neighbours.clone(),
-            wall_history: wall_history.clone(),
+            wall_history: (wall_history.iter().zip(wall_touch))
+                .map(|(axes, &touch)| state::per_face(axes, touch))
+                .collect(),
             wall_touch: wall_touch.clone(),
             time: *time,
             steps: *steps,

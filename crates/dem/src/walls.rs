@@ -66,11 +66,14 @@ impl<'a, N: NormalLaw, T: TangentialLaw> Walls<'a, N, T> {
     /// Adds the wall forces on `b` to `sums`, advancing its springs (`loaded_bits` has bit f
     /// set while the spring against face f holds energy); returns whether an overlap is deeper
     /// than `run.max_overlap` allows.
+    ///
+    /// `springs` holds one spring per axis, shared by the axis's two faces: a particle narrower
+    /// than the box releases its spring against one before it can touch the other.
     #[inline(always)]
     pub fn touch(
         &self,
         b: &Body,
-        springs: &mut [DVec3; FACES],
+        springs: &mut [DVec3; 3],
         loaded_bits: &mut u8,
         slip_dt: f64,
         sums: &mut WallSums,
@@ -84,11 +87,11 @@ impl<'a, N: NormalLaw, T: TangentialLaw> Walls<'a, N, T> {
             return false;
         }
         let mut deep = false;
-        let faces = springs;
-        for (face, hist) in faces.iter_mut().enumerate() {
+        for face in 0..FACES {
             if !self.walled[face] {
                 continue;
             }
+            let hist = &mut springs[face / 2];
             let (a, is_max) = (face / 2, face % 2 == 1);
             let sign = if is_max { 1.0 } else { -1.0 };
             let gap = if is_max {

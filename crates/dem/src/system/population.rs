@@ -94,7 +94,7 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
                 (q.mass[i], q.pos[i], q.vel[i], q.omega[i], q.inv_inertia[i])
             };
             *self.particles.force.last_mut().expect("just pushed") = m * g;
-            self.wall_history.push([DVec3::ZERO; FACES]);
+            self.wall_history.push([DVec3::ZERO; 3]);
             self.wall_touch.push(0);
             self.added_mass += m;
             self.added_energy +=

@@ -12,6 +12,8 @@ use glam::DVec3;
 pub struct SystemState {
     pub(super) particles: Particles,
     pub(super) neighbours: NeighbourList,
+    /// One spring per face, as checkpoints have always held them; the model keeps one per axis
+    /// ([`per_axis`]).
     pub(super) wall_history: Vec<[DVec3; FACES]>,
     pub(super) wall_touch: Vec<u8>,
     pub(super) time: f64,
@@ -63,8 +65,33 @@ impl SystemState {
                 "{n} particle positions, but an array of {bad} entries beside them"
             ));
         }
+        let both = |t: u8| (0..3).any(|a| t >> (2 * a) & 0b11 == 0b11);
+        if let Some(i) = self.wall_touch.iter().position(|&t| both(t)) {
+            return Err(format!(
+                "particle slot {i} holds springs against two opposite walls"
+            ));
+        }
         self.neighbours.check(n)
     }
+}
+
+/// The model's springs, one per axis, from a state's six: each axis keeps the spring of the face
+/// marked loaded in `touch` (an unloaded spring is zero).
+pub(super) fn per_axis(six: &[DVec3; FACES], touch: u8) -> [DVec3; 3] {
+    std::array::from_fn(|a| {
+        let max_loaded = touch & (1 << (2 * a + 1)) != 0;
+        six[2 * a + usize::from(max_loaded)]
+    })
+}
+
+/// The inverse of [`per_axis`]: each axis's spring on its loaded face, zero on the other.
+pub(super) fn per_face(axes: &[DVec3; 3], touch: u8) -> [DVec3; FACES] {
+    let mut six = [DVec3::ZERO; FACES];
+    for (a, &spring) in axes.iter().enumerate() {
+        let max_loaded = touch & (1 << (2 * a + 1)) != 0;
+        six[2 * a + usize::from(max_loaded)] = spring;
+    }
+    six
 }
 
 #[cfg(test)]
@@ -116,5 +143,20 @@ mod tests {
         let mut springs = good.clone();
         springs.neighbours.history.clear();
         assert!(springs.check().unwrap_err().contains("springs"));
+        let mut opposite = good.clone();
+        opposite.wall_touch[1] = 0b0011_0000;
+        assert!(opposite.check().unwrap_err().contains("two opposite walls"));
+    }
+
+    /// Six springs become three and back, each on its loaded face.
+    #[test]
+    fn springs_per_face_and_per_axis() {
+        let mut six = [DVec3::ZERO; super::FACES];
+        six[1] = DVec3::new(0.0, 1.0, 2.0); // x+
+        six[4] = DVec3::new(3.0, 4.0, 0.0); // z-
+        let touch = 0b01_00_10;
+        let axes = super::per_axis(&six, touch);
+        assert_eq!(axes, [six[1], DVec3::ZERO, six[4]]);
+        assert_eq!(super::per_face(&axes, touch), six);
     }
 }

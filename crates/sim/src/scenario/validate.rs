@@ -30,6 +30,7 @@ pub(super) fn check(s: &Scenario) -> Check {
     c.gas()?;
     c.probes()?;
     c.sources()?;
+    c.walls_hold_the_particles()?;
     c.memory()
 }
 
@@ -170,6 +171,49 @@ impl Checker<'_> {
                 format!("must be in (0, 1), got {:?}", run.max_overlap),
             )
         }
+    }
+
+    /// Between two walls of one axis the particles' box must be wider than any particle: the
+    /// model gives a particle one wall spring per axis, and one wider than the box would touch
+    /// both walls at once.
+    fn walls_hold_the_particles(&self) -> Check {
+        let s = self.0;
+        let p = &s.particles;
+        let mut largest = ("particles.diameter".to_owned(), p.diameter);
+        let own = (p.insert.iter().map(|i| i.diameter).enumerate())
+            .map(|(k, d)| (format!("particles.insert.{k}.diameter"), d))
+            .chain(
+                (p.fill.iter().map(|f| f.diameter).enumerate())
+                    .map(|(k, d)| (format!("particles.fill.{k}.diameter"), d)),
+            )
+            .chain(
+                (s.feeds.iter().map(|f| f.diameter).enumerate())
+                    .map(|(k, d)| (format!("feed.{k}.diameter"), d)),
+            );
+        for (key, d) in own {
+            if let Some(d) = d.filter(|&d| d > largest.1) {
+                largest = (key, d);
+            }
+        }
+        let b = s.particle_box();
+        let mut walls = b.slab_walls;
+        for f in &s.domain.walls {
+            walls[2 * f.axis() + usize::from(f.is_max())] = true;
+        }
+        for a in 0..3 {
+            let width = b.max[a] - b.min[a];
+            if walls[2 * a] && walls[2 * a + 1] && width <= largest.1 {
+                return self.fail(
+                    "domain.walls",
+                    format!(
+                        "the particles' box is {width} m along {} between two walls, not wider \
+                         than the largest particle ({} m, {}): it would touch both",
+                        AXES[a], largest.1, largest.0
+                    ),
+                );
+            }
+        }
+        Ok(())
     }
 
     fn domain(&self) -> Check {
