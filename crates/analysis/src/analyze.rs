@@ -43,6 +43,19 @@ pub struct SignalStats {
     pub autocorrelation_peak: Option<[f64; 2]>,
 }
 
+/// The pressure's long-term evidence at one probe, judged by the verdict's thresholds.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbeReading {
+    pub name: String,
+    /// Pa.
+    pub mean: f64,
+    pub long_term_share: f64,
+    /// The long-term part's standard deviation over |mean|.
+    pub long_term_amplitude: f64,
+    /// Whether the thresholds find a long-term fluctuation at this probe.
+    pub long_term: bool,
+}
+
 /// The burden descent over the window.
 #[derive(Debug, Clone, Serialize)]
 pub struct Burden {
@@ -104,6 +117,9 @@ pub struct Analysis {
     pub caveats: Vec<String>,
     pub probe: Option<String>,
     pub pressure: Option<SignalStats>,
+    /// The long-term evidence at every probe of the series, in its order: the verdict reads one
+    /// tap, and at another it may read differently.
+    pub probes: Vec<ProbeReading>,
     pub kinetic_energy: SignalStats,
     /// Of the long-term parts of pressure and kinetic energy, -1..1.
     pub pressure_kinetic_correlation: Option<f64>,
@@ -199,7 +215,9 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
     };
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
-    let caveats = caveats(&on_base);
+    let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
+    let mut caveats = caveats(&on_base);
+    caveats.extend(probes_disagree(&probes, probe.as_deref()));
     let correlation = pressure.as_ref().map(|p| {
         correlation(
             &split(&detrend(&p.raw), frame.dt, frame.cutoff).long,
@@ -220,6 +238,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         caveats,
         probe: probe.clone(),
         pressure: pressure.as_ref().map(|p| stats(p, &frame)),
+        probes,
         kinetic_energy: stats(&kinetic, &frame),
         pressure_kinetic_correlation: correlation,
         burden,
@@ -280,6 +299,55 @@ fn caveats(on_base: &dyn Fn(&str) -> Option<Vec<f64>>) -> Vec<String> {
         }
     }
     out
+}
+
+/// The long-term evidence at every probe of the series.
+fn probe_readings(
+    series: &Series,
+    on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
+    frame: &Frame,
+    th: &Thresholds,
+) -> Vec<ProbeReading> {
+    let mut out = Vec::new();
+    for name in series.probes() {
+        let Some(column) = on_base(&format!("pressure_{name}")) else {
+            continue;
+        };
+        let t = trace(&column, frame);
+        let (share, amplitude) = long_term_evidence(&t, frame);
+        out.push(ProbeReading {
+            name: name.to_owned(),
+            mean: stats(&t, frame).mean,
+            long_term_share: share,
+            long_term_amplitude: amplitude,
+            long_term: th.long_term(share, amplitude),
+        });
+    }
+    out
+}
+
+/// A caveat where the probes disagree on the long-term fluctuation: the pressure's evidence is
+/// then a property of where it is read, and the verdict reads `chosen` alone.
+fn probes_disagree(probes: &[ProbeReading], chosen: Option<&str>) -> Option<String> {
+    let (present, absent): (Vec<&ProbeReading>, Vec<&ProbeReading>) =
+        probes.iter().partition(|p| p.long_term);
+    if present.is_empty() || absent.is_empty() {
+        return None;
+    }
+    let list = |ps: &[&ProbeReading]| {
+        ps.iter()
+            .map(|p| format!("{} ({:.0}%)", p.name, 100.0 * p.long_term_share))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    Some(format!(
+        "the probes disagree: a long-term pressure fluctuation at {}, none at {} (long-term \
+         share in brackets); the verdict reads {}, and another tap may read otherwise \
+         (choose it with --probe)",
+        list(&present),
+        list(&absent),
+        chosen.unwrap_or("no probe")
+    ))
 }
 
 /// A blast and the raceway depth at each row, Nm³/s and m.

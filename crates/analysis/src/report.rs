@@ -186,9 +186,49 @@ fn signals(a: &Analysis) -> String {
     let probe = a.probe.as_deref().unwrap_or("no probe");
     let pressure = format!("Pressure at {probe} (Pa)");
     format!(
-        "{}<p>Correlation of the long-term parts of pressure and kinetic energy: <b>{}</b></p>\n",
+        "{}<p>Correlation of the long-term parts of pressure and kinetic energy: <b>{}</b></p>\n{}",
         table("stats", &["", &pressure, "Kinetic energy (J)"], &rows),
-        opt(a.pressure_kinetic_correlation, 1.0)
+        opt(a.pressure_kinetic_correlation, 1.0),
+        probes(a)
+    )
+}
+
+/// The long-term evidence at every probe, where there is more than one: the verdict reads one.
+fn probes(a: &Analysis) -> String {
+    if a.probes.len() < 2 {
+        return String::new();
+    }
+    let rows: Vec<Vec<String>> = a
+        .probes
+        .iter()
+        .map(|p| {
+            let chosen = a.probe.as_deref() == Some(p.name.as_str());
+            vec![
+                format!(
+                    "{}{}",
+                    escape(&p.name),
+                    if chosen { " (the verdict's)" } else { "" }
+                ),
+                num(p.mean),
+                pct(Some(p.long_term_share)),
+                pct(Some(p.long_term_amplitude)),
+                if p.long_term { "present" } else { "none" }.to_owned(),
+            ]
+        })
+        .collect();
+    format!(
+        "<h3>Every probe</h3>\n{}",
+        table(
+            "stats",
+            &[
+                "Probe",
+                "Mean (Pa)",
+                "Long-term share",
+                "Long-term amplitude",
+                "Long-term fluctuation"
+            ],
+            &rows
+        )
     )
 }
 
@@ -378,6 +418,60 @@ mod tests {
         assert!(text.contains("href=\"pressure-kinetic.svg\""));
         assert!(text.contains("No particle pictures"));
         assert!(text.contains("<code>long_term_share</code>"));
+    }
+
+    /// Two taps of one run, one fluctuating long-term and one not: both are read, the caveat
+    /// names both, and the report lists them. The verdict reads the first; `--probe` the other.
+    #[test]
+    fn every_probe_is_read_and_a_disagreement_is_a_caveat() {
+        let dir = synthetic_run("report-probes");
+        let series = dir.join("series.csv");
+        let text = std::fs::read_to_string(&series).unwrap();
+        let mut lines = text.lines();
+        let mut csv = format!("{},pressure_calm\n", lines.next().unwrap());
+        for (i, l) in lines.enumerate() {
+            // Only a 45 Hz ripple, far above the cutoff (10.1 Hz for the 6 mm tuyere).
+            let t = i as f64 * 1e-3;
+            let calm = 1500.0 + 300.0 * (2.0 * std::f64::consts::PI * 45.0 * t).sin();
+            csv.push_str(&format!("{l},{calm}\n"));
+        }
+        std::fs::write(&series, csv).unwrap();
+        let (a, t) = analyze(&dir, &Options::default()).unwrap();
+        let names: Vec<&str> = a.probes.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["tap", "calm"]);
+        let (tap, calm) = (&a.probes[0], &a.probes[1]);
+        // The tap: 300 Pa at 2 Hz over 50 Pa at 45 Hz, share 300²/(300² + 50²) = 0.973,
+        // amplitude 300/√2/1500 = 14.1%.
+        assert!(
+            tap.long_term && (tap.long_term_share - 0.973).abs() < 0.02,
+            "{tap:?}"
+        );
+        assert!((tap.long_term_amplitude - 0.141).abs() < 0.01, "{tap:?}");
+        assert!(!calm.long_term && calm.long_term_share < 0.02, "{calm:?}");
+        assert_eq!(a.verdict, crate::Verdict::Unstable);
+        let caveat = a.caveats.iter().find(|c| c.contains("the probes disagree"));
+        let caveat = caveat.unwrap_or_else(|| panic!("{:?}", a.caveats));
+        assert!(
+            caveat.contains("at tap (97%), none at calm (0%)"),
+            "{caveat}"
+        );
+        assert!(caveat.contains("the verdict reads tap"), "{caveat}");
+        let path = dir.join("report.html");
+        write_run(&path, &a, &draw_run(&dir, &a, &t).unwrap()).unwrap();
+        let html = std::fs::read_to_string(&path).unwrap();
+        assert!(html.contains("<h3>Every probe</h3>"));
+        assert!(html.contains("tap (the verdict&#39;s)") || html.contains("tap (the verdict's)"));
+        // Read at the calm tap, the pressure shows none, and the run is judged on the rest.
+        let at_calm = Options {
+            probe: Some("calm".into()),
+            ..Options::default()
+        };
+        let (b, _) = analyze(&dir, &at_calm).unwrap();
+        assert_eq!(b.probe.as_deref(), Some("calm"));
+        assert!(b
+            .reasons
+            .iter()
+            .any(|r| r.starts_with("no long-term fluctuation")));
     }
 
     /// Without a probe, a raceway, a burden or a tuyere every value prints as a dash.

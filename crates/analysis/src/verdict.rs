@@ -53,6 +53,12 @@ impl Default for Thresholds {
 }
 
 impl Thresholds {
+    /// Whether a pressure with this long-term share of its variance and this long-term amplitude
+    /// (std over |mean|) fluctuates long-term: both at or above their thresholds.
+    pub fn long_term(&self, share: f64, amplitude: f64) -> bool {
+        share >= self.long_term_share && amplitude >= self.long_term_amplitude
+    }
+
     /// The names, as `--threshold` takes them, in table order.
     pub const NAMES: [&'static str; 9] = [
         "open_fraction",
@@ -175,7 +181,7 @@ fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) ->
         reasons.push("no pressure probe: the long-term fluctuation is not judged".into());
         return false;
     };
-    let present = share >= th.long_term_share && amplitude >= th.long_term_amplitude;
+    let present = th.long_term(share, amplitude);
     reasons.push(format!(
         "{}: {:.0}% of the pressure's variance is long-term (long_term_share {:.0}%), with a \
          long-term amplitude of {:.1}% of the mean pressure (long_term_amplitude {:.1}%)",

@@ -78,6 +78,17 @@ fn print_summary(a: &Analysis) {
             ),
         );
     }
+    if a.probes.len() > 1 {
+        let each: Vec<String> = a
+            .probes
+            .iter()
+            .map(|p| {
+                let word = if p.long_term { "long-term" } else { "none" };
+                format!("{} {:.2} ({word})", p.name, p.long_term_share)
+            })
+            .collect();
+        line("every probe", each.join(", "));
+    }
     let k = &a.kinetic_energy;
     line(
         "kinetic energy",
