@@ -395,6 +395,15 @@ fn print_gas(g: &GasSetup, d: &Derived) {
     line("gas density", format!("{:.6e} kg/m^3", g.props.density));
     line("gas viscosity", format!("{:.6e} Pa s", g.props.viscosity));
     line("drag diameter", format!("{:.6e} m", g.drag_diameter));
+    let law = match g.drag {
+        gas::drag::Closure::Switch => {
+            "Ergun up to a voidage of 0.8, Wen & Yu above (gas.drag = \"switch\")"
+        }
+        gas::drag::Closure::Blend => {
+            "Ergun and Wen & Yu blended around a voidage of 0.8 (gas.drag = \"blend\")"
+        }
+    };
+    line("drag law", law.to_owned());
     line(
         "gas substeps",
         format!("{} gas steps per exchange with the particles", g.substeps),

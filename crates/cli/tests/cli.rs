@@ -463,6 +463,10 @@ fn check_prints_the_tuyere_numbers() {
         stdout.contains("gas substeps    1 gas steps per exchange with the particles"),
         "{stdout}"
     );
+    assert!(
+        stdout.contains("drag law        Ergun up to a voidage of 0.8"),
+        "{stdout}"
+    );
     // The lines without gas are still there, and 10 mm cells against 6 mm particles warn of nothing.
     assert!(stdout.contains("time step"));
     assert!(
