@@ -336,14 +336,21 @@ fn probes_disagree(probes: &[ProbeReading], chosen: Option<&str>) -> Option<Stri
     }
     let list = |ps: &[&ProbeReading]| {
         ps.iter()
-            .map(|p| format!("{} ({:.0}%)", p.name, 100.0 * p.long_term_share))
+            .map(|p| {
+                format!(
+                    "{} ({:.0}%, {:.1}%)",
+                    p.name,
+                    100.0 * p.long_term_share,
+                    100.0 * p.long_term_amplitude
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
     Some(format!(
-        "the probes disagree: a long-term pressure fluctuation at {}, none at {} (long-term \
-         share in brackets); the verdict reads {}, and another tap may read otherwise \
-         (choose it with --probe)",
+        "the probes disagree: a long-term pressure fluctuation at {}, none at {} (the long-term \
+         share and amplitude in brackets); the verdict reads {}, and another tap may read \
+         otherwise (choose it with --probe)",
         list(&present),
         list(&absent),
         chosen.unwrap_or("no probe")

@@ -441,7 +441,7 @@ mod tests {
         assert_eq!(names, ["tap", "calm"]);
         let (tap, calm) = (&a.probes[0], &a.probes[1]);
         // The tap: 300 Pa at 2 Hz over 50 Pa at 45 Hz, share 300²/(300² + 50²) = 0.973,
-        // amplitude 300/√2/1500 = 14.1%.
+        // amplitude 300/√2/1500 = 14.1% (the low-pass part keeps a little less: 13.9%).
         assert!(
             tap.long_term && (tap.long_term_share - 0.973).abs() < 0.02,
             "{tap:?}"
@@ -452,7 +452,7 @@ mod tests {
         let caveat = a.caveats.iter().find(|c| c.contains("the probes disagree"));
         let caveat = caveat.unwrap_or_else(|| panic!("{:?}", a.caveats));
         assert!(
-            caveat.contains("at tap (97%), none at calm (0%)"),
+            caveat.contains("at tap (97%, 13.9%), none at calm (0%, 0.4%)"),
             "{caveat}"
         );
         assert!(caveat.contains("the verdict reads tap"), "{caveat}");

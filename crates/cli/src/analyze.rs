@@ -84,10 +84,18 @@ fn print_summary(a: &Analysis) {
             .iter()
             .map(|p| {
                 let word = if p.long_term { "long-term" } else { "none" };
-                format!("{} {:.2} ({word})", p.name, p.long_term_share)
+                format!(
+                    "{} {:.0}%, {:.1}% ({word})",
+                    p.name,
+                    100.0 * p.long_term_share,
+                    100.0 * p.long_term_amplitude
+                )
             })
             .collect();
-        line("every probe", each.join(", "));
+        line(
+            "every probe",
+            format!("{} (long-term share, amplitude)", each.join("; ")),
+        );
     }
     let k = &a.kinetic_energy;
     line(

@@ -688,6 +688,7 @@ fn feeds_smaller_particles_set_the_time_step() {
 
 /// A reader that closes the pipe early (`raceway check … | head -1`) ends the process quietly, as
 /// it would `cat`, instead of a panic on the broken pipe.
+#[cfg(unix)]
 #[test]
 fn a_closed_pipe_ends_quietly() {
     use std::io::Read;
@@ -713,5 +714,53 @@ fn a_closed_pipe_ends_quietly() {
     assert!(
         status.success() || status.signal() == Some(libc::SIGPIPE),
         "{status:?}: {stderr}"
+    );
+}
+
+/// A prepared bed brings its own spheres: one wider than the slot it is put in would touch both
+/// walls at once, and is refused naming `particles.from_checkpoint`, as a scenario's own particles
+/// are refused naming `domain.walls`.
+#[test]
+fn a_prepared_bed_wider_than_its_slot_is_refused() {
+    let bed = scratch("wide-bed");
+    let minimal = root().join("tests/scenarios/good/minimal.toml");
+    let made = raceway(&[
+        "run",
+        minimal.to_str().unwrap(),
+        "--out",
+        bed.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "run.end_time=0.001",
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let checkpoint = bed.join("checkpoint.bin");
+    // 4 mm spheres of the scenario's own would fit the 5 mm slot; the bed's are 6 mm.
+    let text = fs::read_to_string(&minimal)
+        .unwrap()
+        .replace("max = [0.1, 0.1, 0.1]", "max = [0.1, 0.005, 0.1]")
+        .replace("diameter = 0.006", "diameter = 0.004")
+        .replace(
+            "position = [0.05, 0.05, 0.05]",
+            "position = [0.05, 0.0025, 0.05]",
+        )
+        .replace(
+            "density = 1000.0\n",
+            &format!(
+                "density = 1000.0\nfrom_checkpoint = {:?}\n",
+                checkpoint.to_str().unwrap()
+            ),
+        );
+    let path = write_scenario("wide-bed-slot", &text);
+    let out = raceway(&["check", path.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("particles.from_checkpoint: the prepared bed's largest particle (0.006 m)"),
+        "{stderr}"
     );
 }

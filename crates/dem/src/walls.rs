@@ -113,6 +113,14 @@ impl<'a, N: NormalLaw, T: TangentialLaw> Walls<'a, N, T> {
                     continue;
                 }
             }
+            // The axis's spring still held against the opposite wall (a slot within a step's
+            // travel of a diameter) is released before this face takes it up.
+            let opposite = 1u8 << (face ^ 1);
+            if overlap > 0.0 && loaded & bit == 0 && loaded & opposite != 0 {
+                sums.dissipated += self.laws[face ^ 1].1.elastic_energy(*hist);
+                *hist = DVec3::ZERO;
+                loaded &= !opposite;
+            }
             let (wall_n, wall_t) = self.laws[face];
             let mut n = DVec3::ZERO;
             n[a] = sign;
@@ -138,5 +146,84 @@ impl<'a, N: NormalLaw, T: TangentialLaw> Walls<'a, N, T> {
         }
         *loaded_bits = loaded;
         deep
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ContactParams, LinearSpringDashpot, MindlinCoulomb, MINDLIN_RATIO};
+
+    fn no_sums() -> WallSums {
+        WallSums {
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            dissipated: 0.0,
+        }
+    }
+
+    /// A sphere in a slot a micrometre wider than itself, pressed into x+ while sliding, then into
+    /// x− a step later: x+'s spring is released (its energy dissipated) before x− takes up the
+    /// axis's spring, so x− starts from no spring, as a sphere that never touched x+ does.
+    #[test]
+    fn the_opposite_wall_starts_from_no_spring() {
+        let c = ContactParams {
+            stiffness: 1.6e4,
+            restitution: 0.9,
+            friction: 0.3,
+            stiffness_ratio: MINDLIN_RATIO,
+        };
+        let laws = [(LinearSpringDashpot::new(&c), MindlinCoulomb::new(&c)); FACES];
+        let (r, dt) = (0.003, 1e-5);
+        let width = 2.0 * r + 1e-6;
+        let mut walled = [false; FACES];
+        walled[0] = true;
+        walled[1] = true;
+        let walls = Walls::new(
+            (DVec3::ZERO, DVec3::new(width, 1.0, 1.0)),
+            walled,
+            0.25,
+            &laws,
+        );
+        let slide = DVec3::new(0.0, 0.0, 0.1);
+        let body = |x: f64| Body {
+            x: DVec3::new(x, 0.5, 0.5),
+            r,
+            m: 1e-4,
+            v: slide,
+            w: DVec3::ZERO,
+            vp: slide,
+            wp: DVec3::ZERO,
+        };
+        let (mut springs, mut loaded, mut sums) = ([DVec3::ZERO; 3], 0u8, no_sums());
+        walls.touch(
+            &body(width - r + 1e-6),
+            &mut springs,
+            &mut loaded,
+            dt,
+            &mut sums,
+        );
+        assert_eq!(loaded, 0b10, "loaded against x+");
+        let held = springs[0];
+        let released = laws[1].1.elastic_energy(held);
+        assert!(released > 0.0);
+        let mut after = no_sums();
+        walls.touch(&body(r - 1e-6), &mut springs, &mut loaded, dt, &mut after);
+        assert_eq!(loaded, 0b01, "x+ released, x− loaded");
+        let (mut alone, mut alone_loaded, mut alone_sums) = ([DVec3::ZERO; 3], 0u8, no_sums());
+        walls.touch(
+            &body(r - 1e-6),
+            &mut alone,
+            &mut alone_loaded,
+            dt,
+            &mut alone_sums,
+        );
+        assert_eq!(springs, alone);
+        assert_eq!(after.force, alone_sums.force);
+        let extra = after.dissipated - alone_sums.dissipated;
+        assert!(
+            (extra - released).abs() <= 1e-9 * after.dissipated,
+            "{extra} against {released}"
+        );
     }
 }

@@ -13,9 +13,10 @@
 //! Since Re is built with the interstitial slip ε|v − u| (eq. 6), it is the Reynolds number of the
 //! superficial velocity, and β is exactly the Ergun/Gidaspow coefficient for ε ≤ 0.8.
 //!
-//! The paper switches from Ergun to Wen & Yu at ε = 0.8, where the drag drops 1.14 times in
-//! creeping flow and 3.7 times at Re ≥ 1000. [`Closure::Blend`] joins the same two laws smoothly instead, so that a study can ask
-//! whether that jump shapes the raceway.
+//! The paper switches from Ergun to Wen & Yu at ε = 0.8, where the drag drops 1.01 to 3.8 times
+//! with the Reynolds number (1.14 in creeping flow, 3.78 just above Re = 1000).
+//! [`Closure::Blend`] joins the same two laws smoothly instead, so that a study can ask whether
+//! that jump shapes the raceway.
 
 use crate::GasProps;
 
@@ -32,7 +33,7 @@ pub enum Closure {
 }
 
 /// The weight of Wen & Yu in [`Closure::Blend`]: φ = ½ + arctan(262.5(ε − 0.8))/π, so φ = ½ at
-/// the switch, 0.003 at ε = 0.4 and 0.99 at ε = 0.92. The slope 262.5 = 150·1.75 is the
+/// the switch, 0.003 at ε = 0.4 and 0.990 at ε = 0.92. The slope 262.5 = 150·1.75 is the
 /// blend's published constant, not ours.
 pub fn blend_weight(eps: f64) -> f64 {
     0.5 + (262.5 * (eps - ERGUN_MAX_VOIDAGE)).atan() / std::f64::consts::PI
@@ -234,7 +235,7 @@ mod tests {
 
     /// The blend at the switch is the mean of the two laws. ε = 0.8, |v−u| = 2: Re = 319.558,
     /// Ergun F_p = 307.31328 (as above), Wen & Yu F_p = ¾·0.2·μ/(ρD²)·C_D Re/0.8^3.7 = 121.87111,
-    /// so the blend is 214.59219 1/s. At ε = 0.85 (Re = 339.528): φ = 0.9757946 of Wen & Yu's
+    /// so the blend is 214.59219 1/s. At ε = 0.85 (Re = 339.530): φ = 0.9757946 of Wen & Yu's
     /// 75.793857 plus 0.0242054 of Ergun's 213.67859 gives 79.131415.
     #[test]
     fn blend_by_hand() {
@@ -258,7 +259,8 @@ mod tests {
     }
 
     /// The switch's jump at ε = 0.8 is Ergun over Wen & Yu: 46.875/41.100 = 1.1405 as Re → 0,
-    /// and (1.75/0.64)/(¾·0.43/0.8^3.7) = 3.7134 as Re → ∞. The blend has none.
+    /// and 3.7133745 at Re = 10⁶, on its way to (1.75/0.64)/(¾·0.43/0.8^3.7) = 3.71331 as Re → ∞.
+    /// The blend has none.
     #[test]
     fn the_switch_jumps_and_the_blend_does_not() {
         let (below, above) = (0.8 - 1e-9, 0.8 + 1e-9);

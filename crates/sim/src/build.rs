@@ -209,10 +209,27 @@ fn prepared_bed(sc: &Scenario) -> Result<Option<(SystemState, f64)>, ScenarioErr
 }
 
 /// Every particle centre of a prepared bed must lie inside this scenario's particle box (spheres
-/// may touch its walls, as they did in the run that prepared them).
+/// may touch its walls, as they did in the run that prepared them), and between two walls of one
+/// axis the box must be wider than the bed's largest sphere (as the scenario's checks ask of
+/// its own particles).
 fn check_bed_fits(sc: &Scenario, system: &System) -> Result<(), ScenarioError> {
     let c = system.config();
     let p = &system.particles;
+    let largest = 2.0 * p.max_radius();
+    for a in 0..3 {
+        let width = c.domain_max[a] - c.domain_min[a];
+        if c.walls[2 * a] && c.walls[2 * a + 1] && width <= largest {
+            return Err(sc.error(
+                "particles.from_checkpoint",
+                format!(
+                    "the prepared bed's largest particle ({largest} m) is not narrower than \
+                     this scenario's particle box along {} ({width} m between two walls): it \
+                     would touch both",
+                    ["x", "y", "z"][a]
+                ),
+            ));
+        }
+    }
     let outside = (0..p.len()).find(|&i| {
         let x = p.pos[i];
         x.cmplt(c.domain_min).any() || x.cmpgt(c.domain_max).any()

@@ -1,7 +1,7 @@
 //! From a checked sweep file to the study: its cases, each validated against the base scenario,
 //! whether they can share one preparation, and the one cutoff of every analysis.
 
-use super::spec::{Spec, SpecError};
+use super::spec::{related, Spec, SpecError};
 use sim::scenario::{self, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
 
@@ -180,14 +180,6 @@ fn safe(s: &str) -> String {
     out
 }
 
-/// True when `error_key` is `key` or lies inside it, or the other way round (an error about a
-/// table names the table).
-fn related(key: &str, error_key: &str) -> bool {
-    let a: Vec<&str> = key.split('.').collect();
-    let b: Vec<&str> = error_key.split('.').collect();
-    a.iter().zip(&b).all(|(x, y)| x == y)
-}
-
 /// A base that does not load: blamed on the `[set]` key it is about, else on `base`.
 fn blame_base(spec: &Spec, e: &ScenarioError) -> SpecError {
     let set = e
@@ -200,21 +192,35 @@ fn blame_base(spec: &Spec, e: &ScenarioError) -> SpecError {
     }
 }
 
-/// A case that does not load: blamed on the axis or follower its key is about, else on the
-/// case.
-fn blame_case(spec: &Spec, name: &str, e: &ScenarioError) -> SpecError {
-    let Some(k) = e.key.as_deref() else {
-        return spec.error(format!("case {name}"), e.to_string());
-    };
+/// Where in the sweep file `key` is given: `[axes] KEY` or `[with."AXIS"] KEY`, for every axis
+/// and follower.
+fn case_keys(spec: &Spec) -> Vec<(String, &str)> {
+    let mut out = Vec::new();
     for a in &spec.axes {
-        if related(&a.key, k) {
-            return spec.error(format!("[axes] {}", a.key), e.to_string());
-        }
-        if let Some(f) = a.followers.iter().find(|f| related(&f.key, k)) {
-            return spec.error(format!("[with.\"{}\"] {}", a.key, f.key), e.to_string());
+        out.push((format!("[axes] {}", a.key), a.key.as_str()));
+        for f in &a.followers {
+            out.push((format!("[with.\"{}\"] {}", a.key, f.key), f.key.as_str()));
         }
     }
-    spec.error(format!("case {name}"), e.to_string())
+    out
+}
+
+/// A case that does not load: blamed on the axis or follower its key is about (the very key if
+/// one is, else the deepest related one), else on the case.
+fn blame_case(spec: &Spec, name: &str, e: &ScenarioError) -> SpecError {
+    let keys = case_keys(spec);
+    let blamed = e.key.as_deref().and_then(|k| {
+        let exact = keys.iter().find(|(_, key)| *key == k);
+        exact.or_else(|| {
+            keys.iter()
+                .filter(|(_, key)| related(key, k))
+                .max_by_key(|(_, key)| key.split('.').count())
+        })
+    });
+    match blamed {
+        Some((at, _)) => spec.error(at.clone(), e.to_string()),
+        None => spec.error(format!("case {name}"), e.to_string()),
+    }
 }
 
 /// The `[analysis]` cutoff, else 1/4·√(|g|/D_T) of the base scenario's first tuyere (the
@@ -308,14 +314,10 @@ fn share(plan: &mut Plan, start: f64) -> Result<(), SpecError> {
     let bed = toml::Value::String(checkpoint.to_string_lossy().into_owned()).to_string();
     for c in &mut plan.cases {
         if c.end_time <= start {
-            let key = plan
-                .spec
-                .axes
-                .iter()
-                .find(|a| a.key == "run.end_time")
-                .map_or("[set] run.end_time".to_owned(), |a| {
-                    format!("[axes] {}", a.key)
-                });
+            let key = case_keys(&plan.spec)
+                .into_iter()
+                .find(|(_, k)| *k == "run.end_time")
+                .map_or("[set] run.end_time".to_owned(), |(at, _)| at);
             return Err(plan.spec.error(
                 key,
                 format!(

@@ -177,22 +177,7 @@ pub fn load(path: &Path) -> Result<Spec, SpecError> {
     if let Some(with) = table.get("with") {
         followers(with, &mut axes).map_err(|(k, m)| err(Some(&k), m))?;
     }
-    for a in &axes {
-        for f in &a.followers {
-            if sets.iter().any(|s| s.key == f.key) {
-                return Err(err(
-                    Some(&format!("[with.\"{}\"] {}", a.key, f.key)),
-                    "is also in [set]; give it in one of them".into(),
-                ));
-            }
-        }
-    }
-    if let Some(a) = axes.iter().find(|a| sets.iter().any(|s| s.key == a.key)) {
-        return Err(err(
-            Some(&format!("[axes] {}", a.key)),
-            "is also in [set]; give it in one of them".into(),
-        ));
-    }
+    overlaps(&sets, &axes).map_err(|(k, m)| err(Some(&k), m))?;
     let analysis = match table.get("analysis") {
         None => AnalysisSpec::default(),
         Some(v) => analysis(v).map_err(|(k, m)| err(Some(&k), m))?,
@@ -337,8 +322,46 @@ fn axes(item: &Item) -> Result<Vec<AxisSpec>, (String, String)> {
     Ok(out)
 }
 
-/// `[with."AXIS"]`: per axis, keys with one value for each of the axis's values. A follower may
-/// be neither an axis nor the follower of two axes: each key gets one value per case.
+/// True when `a` is `b` or lies inside it, or the other way round: `gas.cells` and
+/// `gas.cells.1` are one setting, `gas.inlet.0.diameter` and `gas.inlet.0.blast_volume` two.
+pub fn related(a: &str, b: &str) -> bool {
+    let a: Vec<&str> = a.split('.').collect();
+    let b: Vec<&str> = b.split('.').collect();
+    a.iter().zip(&b).all(|(x, y)| x == y)
+}
+
+/// Every key of `[set]`, the axes and their followers gives its own setting: two that are one
+/// key, or one inside the other, would have the later `--set` override the earlier unseen. The
+/// later of the two is blamed (the sets first, then the axes, then the followers).
+fn overlaps(sets: &[Setting], axes: &[AxisSpec]) -> Result<(), (String, String)> {
+    let mut keys: Vec<(String, &str)> = sets
+        .iter()
+        .map(|s| ("[set]".into(), s.key.as_str()))
+        .collect();
+    keys.extend(axes.iter().map(|a| ("[axes]".into(), a.key.as_str())));
+    for a in axes {
+        let section = format!("[with.\"{}\"]", a.key);
+        keys.extend(
+            a.followers
+                .iter()
+                .map(|f| (section.clone(), f.key.as_str())),
+        );
+    }
+    for (i, (section, key)) in keys.iter().enumerate() {
+        if let Some((other, earlier)) = keys[..i].iter().find(|(_, k)| related(k, key)) {
+            let how = if earlier == key {
+                format!("is also in {other}; give it once")
+            } else {
+                format!("overlaps {other} {earlier}: one would override the other")
+            };
+            return Err((format!("{section} {key}"), how));
+        }
+    }
+    Ok(())
+}
+
+/// `[with."AXIS"]`: per axis, keys with one value for each of the axis's values (the checks
+/// of [`overlaps`] follow).
 fn followers(item: &Item, axes: &mut [AxisSpec]) -> Result<(), (String, String)> {
     let Some(table) = item.as_table_like() else {
         return Err((
@@ -348,6 +371,12 @@ fn followers(item: &Item, axes: &mut [AxisSpec]) -> Result<(), (String, String)>
     };
     for (axis_key, inner) in table.iter() {
         let section = format!("with.\"{axis_key}\"");
+        if !inner.is_table_like() {
+            return Err((
+                format!("[{section}]"),
+                "must be a table of keys, each with one value per axis value".into(),
+            ));
+        }
         let Some(i) = axes.iter().position(|a| a.key == axis_key) else {
             let known: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
             return Err((
@@ -375,9 +404,6 @@ fn followers(item: &Item, axes: &mut [AxisSpec]) -> Result<(), (String, String)>
                         items.len()
                     ),
                 ));
-            }
-            if axes.iter().any(|a| a.keys().any(|k| k == key)) {
-                return Err((at, "is already an axis or follows one".into()));
             }
             let values = items.iter().map(toml::Value::to_string).collect();
             axes[i].followers.push(Follower { key, values });
@@ -569,6 +595,23 @@ mod tests {
             (
                 "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n[with.a.b]\n\"c.d\" = [3]",
                 "[with.\"a\"]",
+            ),
+            (
+                "base = \"b.toml\"\n[axes]\n\"a.b\" = [1]\n[with]\n\"a.b\" = [3]",
+                "[with.\"a.b\"]",
+            ),
+            // One key inside another is one setting given twice.
+            (
+                "base = \"b.toml\"\n[axes]\n\"g.cells\" = [1]\n[with.\"g.cells\"]\n\"g.cells.1\" = [3]",
+                "[with.\"g.cells\"] g.cells.1",
+            ),
+            (
+                "base = \"b.toml\"\n[set]\n\"g.c.1\" = 1\n[axes]\n\"a.b\" = [1]\n[with.\"a.b\"]\n\"g.c\" = [[3]]",
+                "[with.\"a.b\"] g.c",
+            ),
+            (
+                "base = \"b.toml\"\n[set]\n\"g.c\" = [1]\n[axes]\n\"g.c.0\" = [1, 2]",
+                "[axes] g.c.0",
             ),
         ];
         for (text, key) in cases {

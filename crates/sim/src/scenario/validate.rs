@@ -175,26 +175,32 @@ impl Checker<'_> {
 
     /// Between two walls of one axis the particles' box must be wider than any particle: the
     /// model gives a particle one wall spring per axis, and one wider than the box would touch
-    /// both walls at once.
+    /// both walls at once. The particles are the inserts, fills and feeds, each of its own
+    /// diameter or `particles.diameter`; a prepared bed's are checked when it is read.
     fn walls_hold_the_particles(&self) -> Check {
         let s = self.0;
         let p = &s.particles;
-        let mut largest = ("particles.diameter".to_owned(), p.diameter);
-        let own = (p.insert.iter().map(|i| i.diameter).enumerate())
-            .map(|(k, d)| (format!("particles.insert.{k}.diameter"), d))
-            .chain(
-                (p.fill.iter().map(|f| f.diameter).enumerate())
-                    .map(|(k, d)| (format!("particles.fill.{k}.diameter"), d)),
-            )
-            .chain(
-                (s.feeds.iter().map(|f| f.diameter).enumerate())
-                    .map(|(k, d)| (format!("feed.{k}.diameter"), d)),
-            );
-        for (key, d) in own {
-            if let Some(d) = d.filter(|&d| d > largest.1) {
-                largest = (key, d);
-            }
-        }
+        let own = |d: Option<f64>, key: String| match d {
+            Some(d) => (key, d),
+            None => ("particles.diameter".to_owned(), p.diameter),
+        };
+        let initial = p.from_checkpoint.is_none();
+        let inserts = (p.insert.iter().enumerate())
+            .filter(|_| initial)
+            .map(|(k, i)| own(i.diameter, format!("particles.insert.{k}.diameter")));
+        let fills = (p.fill.iter().enumerate())
+            .filter(|_| initial)
+            .map(|(k, f)| own(f.diameter, format!("particles.fill.{k}.diameter")));
+        let feeds = (s.feeds.iter().enumerate())
+            .map(|(k, f)| own(f.diameter, format!("feed.{k}.diameter")));
+        let Some((key, largest)) =
+            inserts
+                .chain(fills)
+                .chain(feeds)
+                .reduce(|a, b| if b.1 > a.1 { b } else { a })
+        else {
+            return Ok(());
+        };
         let b = s.particle_box();
         let mut walls = b.slab_walls;
         for f in &s.domain.walls {
@@ -202,13 +208,13 @@ impl Checker<'_> {
         }
         for a in 0..3 {
             let width = b.max[a] - b.min[a];
-            if walls[2 * a] && walls[2 * a + 1] && width <= largest.1 {
+            if walls[2 * a] && walls[2 * a + 1] && width <= largest {
                 return self.fail(
                     "domain.walls",
                     format!(
                         "the particles' box is {width} m along {} between two walls, not wider \
-                         than the largest particle ({} m, {}): it would touch both",
-                        AXES[a], largest.1, largest.0
+                         than the largest particle ({largest} m, {key}): it would touch both",
+                        AXES[a]
                     ),
                 );
             }
