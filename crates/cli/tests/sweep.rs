@@ -273,6 +273,25 @@ fn emit_slurm_writes_scripts_only() {
     }
 }
 
+/// `raceway sweep SWEEP --out OUT --emit slurm`, which must succeed: its standard output.
+fn emit_slurm(sweep: &Path, out_dir: &Path) -> String {
+    let out = raceway(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--emit",
+        "slurm",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}: {}",
+        sweep.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// `[with."AXIS"]`: a follower takes its k-th value with the axis's k-th in every case, and a
 /// follower that changes the bed stops the shared preparation as an axis would.
 #[test]
@@ -286,25 +305,9 @@ fn followers_move_with_their_axis() {
         );
         fs::write(&sweep, text).unwrap();
         let out_dir = dir.join(name);
-        let out = raceway(&[
-            "sweep",
-            sweep.to_str().unwrap(),
-            "--out",
-            out_dir.to_str().unwrap(),
-            "--emit",
-            "slurm",
-        ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let stdout = emit_slurm(&sweep, &out_dir);
         let script = fs::read_to_string(out_dir.join("sweep.slurm")).unwrap();
-        (
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            script,
-            out_dir,
-        )
+        (stdout, script, out_dir)
     };
     let (stdout, script, out_dir) = emit("diameter", "gas.inlet.0.diameter", "[0.006, 0.008]");
     assert!(script.contains("#SBATCH --array=0-1\n"), "{script}");
@@ -346,20 +349,7 @@ fn shipped_sweeps_validate() {
         if path.extension().is_some_and(|e| e == "toml") && is_sweep(&text) {
             let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
             let out_dir = dir.join(stem);
-            let out = raceway(&[
-                "sweep",
-                path.to_str().unwrap(),
-                "--out",
-                out_dir.to_str().unwrap(),
-                "--emit",
-                "slurm",
-            ]);
-            assert!(
-                out.status.success(),
-                "{}: {}",
-                path.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
+            emit_slurm(&path, &out_dir);
             assert!(out_dir.join("sweep.slurm").is_file());
             n += 1;
         }

@@ -298,24 +298,30 @@ fn a_plenum_under_a_fluidised_bed_carries_its_weight() {
     assert!((0..4).all(|k| c.void_fraction().get(1, 0, k) == 1.0));
 }
 
+/// A 1 × 1 × 30 column of 10 mm cells over a frozen slab of 3 mm spheres at voidage `eps`, ending
+/// half-way up cell 10, blown at 0.4 m/s (`gas_line` added to `[gas]`), after 3,000 steps.
+fn frozen_slab(eps: f64, gas_line: &str) -> Prepared {
+    let particles = "[particles]\ndiameter = 0.003\ndensity = 1000.0\nfrozen = true\n\
+                     [[particles.insert]]\nposition = [0.02, 0.01, 0.25]\n";
+    let text = column(0.0, 35, particles, 0.4).replace(
+        "cells = [4, 1, 35]",
+        &format!("cells = [1, 1, 30]\n{gas_line}"),
+    ) + &format!(
+        "[[fixed_bed]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.04, 0.02, 0.105]\nvoidage = {eps}\n"
+    );
+    let mut m = build(&text);
+    for _ in 0..3000 {
+        step(&mut m);
+    }
+    m
+}
+
 /// A frozen slab of ε = 0.4 under the gas: Ergun's pressure drop through it, the gas's momentum
 /// going to the fixed bed, and a partly covered cell gets its share of the solid.
 #[test]
 fn a_fixed_bed_gives_ergun_pressure_drop() {
     let (d, u, eps) = (0.003, 0.4, 0.4);
-    let particles = format!(
-        "[particles]\ndiameter = {d}\ndensity = 1000.0\nfrozen = true\n\
-         [[particles.insert]]\nposition = [0.02, 0.01, 0.25]\n"
-    );
-    // 1 cell across; 10 mm cells; the slab ends half-way up cell 10.
-    let text = column(0.0, 35, &particles, u).replace("cells = [4, 1, 35]", "cells = [1, 1, 30]")
-        + &format!(
-            "[[fixed_bed]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.04, 0.02, 0.105]\nvoidage = {eps}\n"
-        );
-    let mut m = build(&text);
-    for _ in 0..3000 {
-        step(&mut m);
-    }
+    let m = frozen_slab(eps, "");
     let c = m.model.coupling.as_ref().unwrap();
     let eps_field = c.void_fraction();
     assert!((eps_field.get(0, 0, 3) - eps).abs() < 1e-12);
@@ -344,20 +350,7 @@ fn a_fixed_bed_gives_ergun_pressure_drop() {
 /// the centres of cells 1 and 8.
 #[test]
 fn a_blended_drag_gives_the_mean_of_both_laws_at_the_switch() {
-    let (d, u, eps) = (0.003, 0.4, 0.8);
-    let particles = format!(
-        "[particles]\ndiameter = {d}\ndensity = 1000.0\nfrozen = true\n\
-         [[particles.insert]]\nposition = [0.02, 0.01, 0.25]\n"
-    );
-    let text = column(0.0, 35, &particles, u)
-        .replace("cells = [4, 1, 35]", "cells = [1, 1, 30]\ndrag = \"blend\"")
-        + &format!(
-            "[[fixed_bed]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.04, 0.02, 0.105]\nvoidage = {eps}\n"
-        );
-    let mut m = build(&text);
-    for _ in 0..3000 {
-        step(&mut m);
-    }
+    let m = frozen_slab(0.8, "drag = \"blend\"");
     let c = m.model.coupling.as_ref().unwrap();
     let dp = c.pressure_at([0.02, 0.01, 0.015]) - c.pressure_at([0.02, 0.01, 0.085]);
     println!("blended drag at ε = 0.8: ΔP = {dp:.5} Pa, expected 3.036799 Pa");
