@@ -189,6 +189,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let pressure = probe
         .as_ref()
         .map(|p| trace(&on_base(&format!("pressure_{p}")).unwrap(), &frame));
+    let pressure_stats = pressure.as_ref().map(|p| stats(p, &frame));
     let ke = on_base("kinetic_energy")
         .ok_or_else(|| AnalysisError::input(&series_path, "no `kinetic_energy` column"))?;
     let kinetic = trace(&ke, &frame);
@@ -211,7 +212,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             .as_ref()
             .zip(tuyere.as_ref())
             .map(|(r, t)| r.depth_mean / t.diameter),
-        long_term: pressure.as_ref().map(|p| long_term_evidence(p, &frame)),
+        long_term: pressure_stats.as_ref().map(long_term_evidence),
         stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
     };
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
@@ -237,7 +238,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         reasons,
         caveats,
         probe: probe.clone(),
-        pressure: pressure.as_ref().map(|p| stats(p, &frame)),
+        pressure: pressure_stats,
         probes,
         kinetic_energy: stats(&kinetic, &frame),
         pressure_kinetic_correlation: correlation,
@@ -313,11 +314,11 @@ fn probe_readings(
         let Some(column) = on_base(&format!("pressure_{name}")) else {
             continue;
         };
-        let t = trace(&column, frame);
-        let (share, amplitude) = long_term_evidence(&t, frame);
+        let s = stats(&trace(&column, frame), frame);
+        let (share, amplitude) = long_term_evidence(&s);
         out.push(ProbeReading {
             name: name.to_owned(),
-            mean: stats(&t, frame).mean,
+            mean: s.mean,
             long_term_share: share,
             long_term_amplitude: amplitude,
             long_term: th.long_term(share, amplitude),
@@ -532,8 +533,7 @@ fn stats(t: &Trace, f: &Frame) -> SignalStats {
 }
 
 /// The pressure's long-term share, and its long-term std over |mean|.
-fn long_term_evidence(p: &Trace, f: &Frame) -> (f64, f64) {
-    let s = stats(p, f);
+fn long_term_evidence(s: &SignalStats) -> (f64, f64) {
     let scale = s.mean.abs();
     let amplitude = if scale > 0.0 {
         s.long_term_std / scale

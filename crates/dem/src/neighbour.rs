@@ -15,6 +15,35 @@
 
 mod cells;
 
+/// A stable counting sort: `items` gets the indices of `keys` grouped by key (each group in index
+/// order) and `offsets[k]..offsets[k + 1]` the group of key k, for `buckets` keys. `fill` is
+/// scratch, kept by the caller so that nothing is allocated per call.
+fn bucket(
+    keys: &[u32],
+    buckets: usize,
+    offsets: &mut Vec<u32>,
+    items: &mut Vec<u32>,
+    fill: &mut Vec<u32>,
+) {
+    offsets.clear();
+    offsets.resize(buckets + 1, 0);
+    for &k in keys {
+        offsets[k as usize + 1] += 1;
+    }
+    for k in 0..buckets {
+        offsets[k + 1] += offsets[k];
+    }
+    items.clear();
+    items.resize(keys.len(), 0);
+    fill.clear();
+    fill.extend_from_slice(&offsets[..buckets]);
+    for (i, &k) in keys.iter().enumerate() {
+        let slot = &mut fill[k as usize];
+        items[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+}
+
 pub use cells::CellGrid;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -343,24 +372,12 @@ impl NeighbourList {
 
     /// The reverse index of the pairs, in pair order so that gathers are deterministic.
     fn reverse_index(&mut self, n: usize) {
-        let total = self.partner.len();
-        self.rev_offsets.clear();
-        self.rev_offsets.resize(n + 1, 0);
-        for &j in &self.partner {
-            self.rev_offsets[j as usize + 1] += 1;
-        }
-        for j in 0..n {
-            self.rev_offsets[j + 1] += self.rev_offsets[j];
-        }
-        self.rev_pairs.clear();
-        self.rev_pairs.resize(total, 0);
-        self.rev_fill.clear();
-        self.rev_fill.extend_from_slice(&self.rev_offsets[..n]);
-        for (p, &j) in self.partner.iter().enumerate() {
-            let slot = &mut self.rev_fill[j as usize];
-            self.rev_pairs[*slot as usize] = p as u32;
-            *slot += 1;
-        }
+        let (offsets, items, fill) = (
+            &mut self.rev_offsets,
+            &mut self.rev_pairs,
+            &mut self.rev_fill,
+        );
+        bucket(&self.partner, n, offsets, items, fill);
     }
 
     /// The half-skin of every particle from how far it moved since the last build (a new

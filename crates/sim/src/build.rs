@@ -101,14 +101,10 @@ fn particle_system(sc: &Scenario) -> Result<(System, f64), ScenarioError> {
     };
     // The fixed beds' inner faces are walls of the particles' box.
     let pbox = sc.particle_box();
-    let mut walls = pbox.slab_walls;
-    for f in &sc.domain.walls {
-        walls[face_index(*f)] = true;
-    }
     let config = Config {
         domain_min: pbox.min.into(),
         domain_max: pbox.max.into(),
-        walls,
+        walls: sc.particle_walls(),
         gravity: sc.domain.gravity.into(),
         particle_contact: sc.contact.particle,
         wall_contact: Face::ALL.map(|f| sc.contact.wall_on(f)),
@@ -216,19 +212,16 @@ fn check_bed_fits(sc: &Scenario, system: &System) -> Result<(), ScenarioError> {
     let c = system.config();
     let p = &system.particles;
     let largest = 2.0 * p.max_radius();
-    for a in 0..3 {
-        let width = c.domain_max[a] - c.domain_min[a];
-        if c.walls[2 * a] && c.walls[2 * a + 1] && width <= largest {
-            return Err(sc.error(
-                "particles.from_checkpoint",
-                format!(
-                    "the prepared bed's largest particle ({largest} m) is not narrower than \
-                     this scenario's particle box along {} ({width} m between two walls): it \
-                     would touch both",
-                    ["x", "y", "z"][a]
-                ),
-            ));
-        }
+    if let Some((a, width)) = sc.particle_box().too_narrow_for(c.walls, largest) {
+        return Err(sc.error(
+            "particles.from_checkpoint",
+            format!(
+                "the prepared bed's largest particle ({largest} m) is not narrower than this \
+                 scenario's particle box along {} ({width} m between two walls): it would touch \
+                 both",
+                ["x", "y", "z"][a]
+            ),
+        ));
     }
     let outside = (0..p.len()).find(|&i| {
         let x = p.pos[i];
@@ -302,11 +295,6 @@ fn fixed_beds(
         hi: pbox.max.into(),
     });
     Ok((out, pending))
-}
-
-/// Index of a face in `dem`'s order (x-, x+, y-, y+, z-, z+).
-pub fn face_index(f: Face) -> usize {
-    2 * f.axis() + usize::from(f.is_max())
 }
 
 /// Explicit particles first (ids 0, 1, ... in file order), then each fill in turn.

@@ -1,7 +1,7 @@
 //! From a checked sweep file to the study: its cases, each validated against the base scenario,
 //! whether they can share one preparation, and the one cutoff of every analysis.
 
-use super::spec::{related, Spec, SpecError};
+use super::spec::{case_keys, related, Spec, SpecError};
 use sim::scenario::{self, Scenario, ScenarioError};
 use std::path::{Path, PathBuf};
 
@@ -192,23 +192,10 @@ fn blame_base(spec: &Spec, e: &ScenarioError) -> SpecError {
     }
 }
 
-/// Where in the sweep file `key` is given: `[axes] KEY` or `[with."AXIS"] KEY`, for every axis
-/// and follower.
-fn case_keys(spec: &Spec) -> Vec<(String, &str)> {
-    let mut out = Vec::new();
-    for a in &spec.axes {
-        out.push((format!("[axes] {}", a.key), a.key.as_str()));
-        for f in &a.followers {
-            out.push((format!("[with.\"{}\"] {}", a.key, f.key), f.key.as_str()));
-        }
-    }
-    out
-}
-
 /// A case that does not load: blamed on the axis or follower its key is about (the very key if
 /// one is, else the deepest related one), else on the case.
 fn blame_case(spec: &Spec, name: &str, e: &ScenarioError) -> SpecError {
-    let keys = case_keys(spec);
+    let keys = case_keys(&spec.axes);
     let blamed = e.key.as_deref().and_then(|k| {
         let exact = keys.iter().find(|(_, key)| *key == k);
         exact.or_else(|| {
@@ -218,7 +205,7 @@ fn blame_case(spec: &Spec, name: &str, e: &ScenarioError) -> SpecError {
         })
     });
     match blamed {
-        Some((at, _)) => spec.error(at.clone(), e.to_string()),
+        Some((section, key)) => spec.error(format!("{section} {key}"), e.to_string()),
         None => spec.error(format!("case {name}"), e.to_string()),
     }
 }
@@ -314,10 +301,12 @@ fn share(plan: &mut Plan, start: f64) -> Result<(), SpecError> {
     let bed = toml::Value::String(checkpoint.to_string_lossy().into_owned()).to_string();
     for c in &mut plan.cases {
         if c.end_time <= start {
-            let key = case_keys(&plan.spec)
+            let key = case_keys(&plan.spec.axes)
                 .into_iter()
                 .find(|(_, k)| *k == "run.end_time")
-                .map_or("[set] run.end_time".to_owned(), |(at, _)| at);
+                .map_or("[set] run.end_time".to_owned(), |(section, k)| {
+                    format!("{section} {k}")
+                });
             return Err(plan.spec.error(
                 key,
                 format!(

@@ -330,6 +330,24 @@ pub fn related(a: &str, b: &str) -> bool {
     a.iter().zip(&b).all(|(x, y)| x == y)
 }
 
+/// The keys each case sets beyond `[set]`, with the section that gives each (`[axes]` or
+/// `[with."AXIS"]`): the axes first, then the followers.
+pub fn case_keys(axes: &[AxisSpec]) -> Vec<(String, &str)> {
+    let mut out: Vec<(String, &str)> = axes
+        .iter()
+        .map(|a| ("[axes]".into(), a.key.as_str()))
+        .collect();
+    for a in axes {
+        let section = format!("[with.\"{}\"]", a.key);
+        out.extend(
+            a.followers
+                .iter()
+                .map(|f| (section.clone(), f.key.as_str())),
+        );
+    }
+    out
+}
+
 /// Every key of `[set]`, the axes and their followers gives its own setting: two that are one
 /// key, or one inside the other, would have the later `--set` override the earlier unseen. The
 /// later of the two is blamed (the sets first, then the axes, then the followers).
@@ -338,15 +356,7 @@ fn overlaps(sets: &[Setting], axes: &[AxisSpec]) -> Result<(), (String, String)>
         .iter()
         .map(|s| ("[set]".into(), s.key.as_str()))
         .collect();
-    keys.extend(axes.iter().map(|a| ("[axes]".into(), a.key.as_str())));
-    for a in axes {
-        let section = format!("[with.\"{}\"]", a.key);
-        keys.extend(
-            a.followers
-                .iter()
-                .map(|f| (section.clone(), f.key.as_str())),
-        );
-    }
+    keys.extend(case_keys(axes));
     for (i, (section, key)) in keys.iter().enumerate() {
         if let Some((other, earlier)) = keys[..i].iter().find(|(_, k)| related(k, key)) {
             let how = if earlier == key {

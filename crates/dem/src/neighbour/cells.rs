@@ -44,21 +44,13 @@ impl CellGrid {
         cell_of.clear();
         cell_of.extend(pos.iter().map(|&p| self.cell_index(p)));
         self.cell_of = cell_of;
-        self.start.clear();
-        self.start.resize(ncell + 1, 0);
-        for &c in &self.cell_of {
-            self.start[c as usize + 1] += 1;
-        }
-        for c in 0..ncell {
-            self.start[c + 1] += self.start[c];
-        }
-        self.items.clear();
-        self.items.resize(pos.len(), 0);
-        self.fill.clone_from(&self.start);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            self.items[self.fill[c as usize] as usize] = i as u32;
-            self.fill[c as usize] += 1;
-        }
+        super::bucket(
+            &self.cell_of,
+            ncell,
+            &mut self.start,
+            &mut self.items,
+            &mut self.fill,
+        );
     }
 
     /// The box binned over.

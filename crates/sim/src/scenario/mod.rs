@@ -137,6 +137,11 @@ impl Face {
         matches!(self, Face::XMax | Face::YMax | Face::ZMax)
     }
 
+    /// Index of the face in `dem`'s order (x-, x+, y-, y+, z-, z+).
+    pub fn index(self) -> usize {
+        2 * self.axis() + usize::from(self.is_max())
+    }
+
     /// The name used in scenario files, e.g. `"x-"`.
     pub fn name(self) -> &'static str {
         match self {

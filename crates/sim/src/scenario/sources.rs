@@ -187,6 +187,16 @@ pub struct ParticleBox {
     pub slab_walls: [bool; 6],
 }
 
+impl ParticleBox {
+    /// The first axis with walls on both faces (by `walls`, face index) along which the box is
+    /// no wider than `diameter`, and its width: a sphere that wide would touch both walls.
+    pub fn too_narrow_for(&self, walls: [bool; 6], diameter: f64) -> Option<(usize, f64)> {
+        (0..3)
+            .map(|a| (a, self.max[a] - self.min[a]))
+            .find(|&(a, width)| walls[2 * a] && walls[2 * a + 1] && width <= diameter)
+    }
+}
+
 /// Whether two boxes share a volume (touching faces do not count).
 pub fn boxes_overlap(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3])) -> bool {
     (0..3).all(|k| a.0[k] < b.1[k] && b.0[k] < a.1[k])
@@ -247,6 +257,16 @@ impl Scenario {
             b.slab_walls[s.face_index()] = true;
         }
         b
+    }
+
+    /// Which faces of the particles' box stop particles, by face index: the fixed beds' inner
+    /// faces and `domain.walls`.
+    pub fn particle_walls(&self) -> [bool; 6] {
+        let mut walls = self.particle_box().slab_walls;
+        for f in &self.domain.walls {
+            walls[f.index()] = true;
+        }
+        walls
     }
 }
 

@@ -201,25 +201,17 @@ impl Checker<'_> {
         else {
             return Ok(());
         };
-        let b = s.particle_box();
-        let mut walls = b.slab_walls;
-        for f in &s.domain.walls {
-            walls[2 * f.axis() + usize::from(f.is_max())] = true;
+        match s.particle_box().too_narrow_for(s.particle_walls(), largest) {
+            Some((a, width)) => self.fail(
+                "domain.walls",
+                format!(
+                    "the particles' box is {width} m along {} between two walls, not wider than \
+                     the largest particle ({largest} m, {key}): it would touch both",
+                    AXES[a]
+                ),
+            ),
+            None => Ok(()),
         }
-        for a in 0..3 {
-            let width = b.max[a] - b.min[a];
-            if walls[2 * a] && walls[2 * a + 1] && width <= largest {
-                return self.fail(
-                    "domain.walls",
-                    format!(
-                        "the particles' box is {width} m along {} between two walls, not wider \
-                         than the largest particle ({largest} m, {key}): it would touch both",
-                        AXES[a]
-                    ),
-                );
-            }
-        }
-        Ok(())
     }
 
     fn domain(&self) -> Check {
