@@ -132,6 +132,15 @@ mod tests {
     };
     const DP: f64 = 0.003;
 
+    /// The paper's switch, as most tests take it.
+    fn fp_s(eps: f64, re: f64) -> f64 {
+        fp(Closure::Switch, eps, re, &AIR, DP)
+    }
+
+    fn beta_s(eps: f64, re: f64) -> f64 {
+        beta(Closure::Switch, eps, re, &AIR, DP)
+    }
+
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs()
     }
@@ -164,28 +173,12 @@ mod tests {
     #[test]
     fn ergun_side_eq4() {
         let re = reynolds(0.4, 1.0, &AIR, DP);
-        assert!(close(
-            fp(Closure::Switch, 0.4, re, &AIR, DP),
-            1_438.278_008,
-            1e-8
-        ));
-        assert!(close(
-            beta(Closure::Switch, 0.4, re, &AIR, DP),
-            693.25,
-            1e-10
-        ));
+        assert!(close(fp_s(0.4, re), 1_438.278_008, 1e-8));
+        assert!(close(beta_s(0.4, re), 693.25, 1e-10));
         // ε = 0.8 exactly is still Ergun (|v−u| = 2): F_p = 307.3133, β = 296.25.
         let re = reynolds(0.8, 2.0, &AIR, DP);
-        assert!(close(
-            fp(Closure::Switch, 0.8, re, &AIR, DP),
-            307.313_278,
-            1e-8
-        ));
-        assert!(close(
-            beta(Closure::Switch, 0.8, re, &AIR, DP),
-            296.25,
-            1e-10
-        ));
+        assert!(close(fp_s(0.8, re), 307.313_278, 1e-8));
+        assert!(close(beta_s(0.8, re), 296.25, 1e-10));
     }
 
     /// Eq. 4, Wen & Yu side, Re ≤ 1000 and Re > 1000.
@@ -195,32 +188,16 @@ mod tests {
     #[test]
     fn wen_yu_side_eq4() {
         let re = reynolds(0.9, 2.0, &AIR, DP);
-        assert!(close(
-            fp(Closure::Switch, 0.9, re, &AIR, DP),
-            42.357_609_05,
-            1e-8
-        ));
-        assert!(close(
-            beta(Closure::Switch, 0.9, re, &AIR, DP),
-            45.936_827_01,
-            1e-8
-        ));
+        assert!(close(fp_s(0.9, re), 42.357_609_05, 1e-8));
+        assert!(close(beta_s(0.9, re), 45.936_827_01, 1e-8));
         let re = reynolds(0.9, 10.0, &AIR, DP);
         assert!(re > 1000.0);
-        assert!(close(
-            fp(Closure::Switch, 0.9, re, &AIR, DP),
-            142.874_159_6,
-            1e-8
-        ));
-        assert!(close(
-            beta(Closure::Switch, 0.9, re, &AIR, DP),
-            154.947_026_1,
-            1e-8
-        ));
+        assert!(close(fp_s(0.9, re), 142.874_159_6, 1e-8));
+        assert!(close(beta_s(0.9, re), 154.947_026_1, 1e-8));
         // The switch at ε = 0.8 is a jump (the paper's closure is discontinuous there).
         let re = reynolds(0.8, 2.0, &AIR, DP);
-        let above = fp(Closure::Switch, 0.800_000_1, re, &AIR, DP);
-        assert!(above != fp(Closure::Switch, 0.8, re, &AIR, DP));
+        let above = fp_s(0.800_000_1, re);
+        assert!(above != fp_s(0.8, re));
     }
 
     /// The blend's weight φ = ½ + arctan(262.5(ε − 0.8))/π by hand: ½ at the switch,
@@ -244,11 +221,7 @@ mod tests {
         assert!(close(fp(b, 0.8, re, &AIR, DP), 214.592_192_4, 1e-8));
         let re = reynolds(0.85, 2.0, &AIR, DP);
         assert!(close(fp(b, 0.85, re, &AIR, DP), 79.131_414_85, 1e-8));
-        assert!(close(
-            fp(Closure::Switch, 0.85, re, &AIR, DP),
-            75.793_857_48,
-            1e-8
-        ));
+        assert!(close(fp_s(0.85, re), 75.793_857_48, 1e-8));
         // β and the particle's coefficient follow F_p as for the switch.
         let vp = 1e-7;
         assert!(close(
@@ -276,7 +249,7 @@ mod tests {
         let ergun = |e: f64, re: f64| (1.0 - e) * nu_d2 * (150.0 * (1.0 - e) + 1.75 * re) / (e * e);
         let wen_yu = |e: f64, re: f64| (1.0 - e) * nu_d2 * 0.75 * cd_times_re(re) / e.powf(3.7);
         for (eps, re) in [(0.4, 80.0), (0.67, 500.0), (0.93, 300.0), (0.99, 10.0)] {
-            let s = fp(Closure::Switch, eps, re, &AIR, DP);
+            let s = fp_s(eps, re);
             let bl = fp(Closure::Blend, eps, re, &AIR, DP);
             let spread = (ergun(eps, re) - wen_yu(eps, re)).abs();
             assert!((bl - s).abs() < 0.01 * spread, "ε {eps}: {s} against {bl}");
@@ -295,8 +268,8 @@ mod tests {
                 }
             }
         }
-        assert_eq!(beta(Closure::Switch, 1.0, 10.0, &AIR, DP), 0.0);
-        assert_eq!(fp(Closure::Switch, 1.0, 0.0, &AIR, DP), 0.0);
+        assert_eq!(beta_s(1.0, 10.0), 0.0);
+        assert_eq!(fp_s(1.0, 0.0), 0.0);
     }
 
     /// ε = 1, Re → 0: V_p β/(1−ε) with V_p = πD³/6 is Stokes drag 3πμD.
@@ -318,20 +291,16 @@ mod tests {
         let n = 100.0;
         let vp = (1.0 - eps) * v_cell / n;
         let total = n * particle_coefficient(Closure::Switch, eps, re, &AIR, DP, vp);
-        assert!(close(
-            total,
-            beta(Closure::Switch, eps, re, &AIR, DP) * v_cell,
-            1e-12
-        ));
+        assert!(close(total, beta_s(eps, re) * v_cell, 1e-12));
     }
 
     proptest::proptest! {
         #[test]
         fn beta_finite_nonnegative(eps in 0.05f64..1.0, slip in 0.0f64..500.0) {
             let re = reynolds(eps, slip, &AIR, DP);
-            let b = beta(Closure::Switch, eps, re, &AIR, DP);
+            let b = beta_s(eps, re);
             proptest::prop_assert!(b.is_finite() && b >= 0.0);
-            proptest::prop_assert!(fp(Closure::Switch, eps, re, &AIR, DP).is_finite());
+            proptest::prop_assert!(fp_s(eps, re).is_finite());
         }
     }
 }
