@@ -3,6 +3,7 @@
 //! The pair loop in [`crate::System`] is generic over [`NormalLaw`] and [`TangentialLaw`], so a
 //! combination is monomorphised once and no contact pays for dynamic dispatch.
 
+use crate::lanes::{F4, V4};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +64,17 @@ pub fn dashpot_weight(overlap: f64, closing: f64, dt: f64) -> f64 {
     }
 }
 
+/// [`dashpot_weight`] in every lane.
+#[inline(always)]
+pub(crate) fn dashpot_weight_lanes(overlap: F4, closing: F4, dt: f64) -> F4 {
+    let travel = closing.abs() * dt;
+    let zero = F4::splat(0.0);
+    let touching = overlap.gt(zero).select(F4::splat(1.0), zero);
+    travel
+        .gt(zero)
+        .select((0.5 + overlap / travel).clamp(0.0, 1.0), touching)
+}
+
 /// Normal force of one contact along the line of centres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalResponse {
@@ -97,6 +109,8 @@ pub trait NormalLaw: Sync + Send + Copy {
     /// approaching), `m_eff` the reduced mass, `weight` ∈ [0, 1] the fraction of the step the
     /// dashpot acts (see [`dashpot_weight`]).
     fn respond(&self, overlap: f64, closing: f64, m_eff: f64, weight: f64) -> NormalResponse;
+    /// [`NormalLaw::respond`] for four contacts, bit for bit: (force, power) per lane.
+    fn respond_lanes(&self, overlap: F4, closing: F4, m_eff: F4, weight: F4) -> (F4, F4);
     /// Energy stored in the normal spring.
     fn elastic_energy(&self, overlap: f64) -> f64;
     /// Duration of a binary contact of reduced mass `m_eff` (sets the time step).
@@ -132,6 +146,13 @@ impl NormalLaw for LinearSpringDashpot {
             force: self.stiffness * overlap.max(0.0) + eta * closing,
             power: eta * closing * closing,
         }
+    }
+
+    #[inline(always)]
+    fn respond_lanes(&self, overlap: F4, closing: F4, m_eff: F4, weight: F4) -> (F4, F4) {
+        let eta = weight * (2.0 * self.damping_ratio * (m_eff * self.stiffness).sqrt());
+        let force = self.stiffness * overlap.max(F4::splat(0.0)) + eta * closing;
+        (force, eta * closing * closing)
     }
 
     fn elastic_energy(&self, overlap: f64) -> f64 {
@@ -170,8 +191,20 @@ pub trait TangentialLaw: Sync + Send + Copy {
         m_eff: f64,
         dt: f64,
     ) -> TangentialResponse;
+    /// [`TangentialLaw::respond`] for four contacts, bit for bit: (force, dissipated) per lane.
+    fn respond_lanes(
+        &self,
+        history: &mut V4,
+        slip_step: V4,
+        slip_rate: V4,
+        normal: F4,
+        m_eff: F4,
+        dt: f64,
+    ) -> (V4, F4);
     /// Energy stored in the tangential spring for a given history.
     fn elastic_energy(&self, history: DVec3) -> f64;
+    /// [`TangentialLaw::elastic_energy`] in every lane.
+    fn elastic_energy_lanes(&self, history: V4) -> F4;
 }
 
 /// Linear tangential spring on the accumulated displacement with a dashpot, capped by Coulomb
@@ -244,6 +277,42 @@ impl TangentialLaw for MindlinCoulomb {
     fn elastic_energy(&self, history: DVec3) -> f64 {
         0.5 * self.stiffness * history.length_squared()
     }
+
+    #[inline(always)]
+    fn respond_lanes(
+        &self,
+        history: &mut V4,
+        slip_step: V4,
+        slip_rate: V4,
+        normal: F4,
+        m_eff: F4,
+        dt: f64,
+    ) -> (V4, F4) {
+        let eta = 2.0 * self.damping_ratio * (m_eff * self.stiffness).sqrt();
+        let stored_before = self.elastic_energy_lanes(*history);
+        let held = *history + slip_step;
+        let trial = -self.stiffness * held - eta * slip_rate;
+        let cap = self.friction * normal.max(F4::splat(0.0));
+        let trial2 = trial.length_squared();
+        let sticks = trial2.le(cap * cap);
+        let stick_loss = eta * slip_rate.length_squared() * dt;
+        let capped = trial2
+            .gt(F4::splat(0.0))
+            .select_v(trial * (cap / trial2.sqrt()), V4::ZERO);
+        let slid = -capped / F4::splat(self.stiffness);
+        let absorbed = -capped.dot(slip_rate) * dt;
+        let slide_loss = absorbed - (self.elastic_energy_lanes(slid) - stored_before);
+        *history = sticks.select_v(held, slid);
+        (
+            sticks.select_v(trial, capped),
+            sticks.select(stick_loss, slide_loss),
+        )
+    }
+
+    #[inline(always)]
+    fn elastic_energy_lanes(&self, history: V4) -> F4 {
+        0.5 * self.stiffness * history.length_squared()
+    }
 }
 
 /// Rotates a tangential history into the tangent plane of `normal`, keeping its length, so that
@@ -261,6 +330,19 @@ pub fn rotate_into_plane(history: DVec3, normal: DVec3) -> DVec3 {
     } else {
         DVec3::ZERO
     }
+}
+
+/// [`rotate_into_plane`] in every lane.
+#[inline(always)]
+pub(crate) fn rotate_into_plane_lanes(history: V4, normal: V4) -> V4 {
+    let zero = F4::splat(0.0);
+    let len2 = history.length_squared();
+    let projected = history - normal * normal.dot(history);
+    let p2 = projected.length_squared();
+    let rotated = p2
+        .gt(zero)
+        .select_v(projected * (len2 / p2).sqrt(), V4::ZERO);
+    len2.eq(zero).select_v(history, rotated)
 }
 
 #[cfg(test)]

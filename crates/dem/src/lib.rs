@@ -7,6 +7,7 @@
 
 pub mod contact;
 mod first_bad;
+pub mod lanes;
 pub mod ledger;
 pub mod neighbour;
 mod pairs;

@@ -9,13 +9,14 @@
 //! waits for a short serial pass at the end. The blocks depend on the list alone, so every sum
 //! is taken in the same order on any number of threads.
 
-use crate::contact::{dashpot_weight, reduced_mass, rotate_into_plane, NormalLaw, TangentialLaw};
-use crate::first_bad::FirstBad;
 use crate::neighbour::NeighbourList;
-use crate::particles::Particles;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::marker::PhantomData;
+
+mod kernel;
+
+pub(crate) use kernel::ContactKernel;
 
 /// Fewest slots in a block: a smaller block buys no parallelism and costs a task.
 const MIN_BLOCK: usize = 256;
@@ -128,17 +129,67 @@ impl<'a, T> Disjoint<'a, T> {
         // SAFETY: in bounds (pair indices come from the list), distinct by the caller's contract.
         unsafe { &mut *self.ptr.add(q) }
     }
+
+    /// # Safety
+    /// No two live references from `get` or `slice` may share an index.
+    #[allow(clippy::mut_from_ref)]
+    #[inline(always)]
+    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        debug_assert!(start + len <= self.len);
+        // SAFETY: in bounds, and disjoint by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
+    }
 }
 
-/// Runs `kernel(i, j, q, history)` on every pair q = (i, j) of `nl` and adds its output to
-/// `acc[i]` and `acc[j]`; `acc` is `n` long and holds the sums on return.
-pub(crate) fn accumulate<K>(blocks: &Blocks, nl: &mut NeighbourList, acc: &mut [Acc], kernel: K)
-where
-    K: Fn(usize, usize, usize, &mut DVec3) -> PairOut + Sync,
-{
+/// What the pair pass runs on the pairs of the list.
+pub(crate) trait PairKernel: Sync {
+    /// Pair q = (i, j), i < j, with its tangential spring.
+    fn one(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut;
+
+    /// The pairs q0 + k for k in `sel` (ascending), each with its spring `hist[k]`, writing
+    /// `out[k]`: the same outputs as [`PairKernel::one`] pair by pair, however they are grouped.
+    fn batch(&self, q0: usize, sel: &[u8], list: List, hist: &mut [DVec3], out: &mut [PairOut]) {
+        for &k in sel {
+            let (k, q) = (k as usize, q0 + k as usize);
+            let (i, j) = list.pair(q);
+            out[k] = self.one(i, j, q, &mut hist[k]);
+        }
+    }
+}
+
+/// The two particles of every pair of the list.
+#[derive(Clone, Copy)]
+pub(crate) struct List<'a> {
+    first: &'a [u32],
+    partner: &'a [u32],
+}
+
+impl List<'_> {
+    #[inline(always)]
+    pub fn pair(&self, q: usize) -> (usize, usize) {
+        (self.first[q] as usize, self.partner[q] as usize)
+    }
+}
+
+/// Consecutive pairs handed to [`PairKernel::batch`] at once (at most 256, so that an offset
+/// fits a byte).
+pub(crate) const BATCH: usize = 64;
+
+/// Runs `kernel` on every pair q = (i, j) of `nl` and adds its output to `acc[i]` and `acc[j]`,
+/// in list order; `acc` is `n` long and holds the sums on return.
+pub(crate) fn accumulate<K: PairKernel>(
+    blocks: &Blocks,
+    nl: &mut NeighbourList,
+    acc: &mut [Acc],
+    kernel: &K,
+) {
     let n = acc.len();
     let b = blocks.len;
-    let (offsets, partner, first) = (&nl.offsets, &nl.partner, &nl.first);
+    let offsets = &nl.offsets;
+    let list = List {
+        first: &nl.first,
+        partner: &nl.partner,
+    };
     let history = Disjoint::new(&mut nl.history);
     for parity in 0..2 {
         let start = (parity * b).min(n);
@@ -148,103 +199,36 @@ where
             .for_each(|(k, window)| {
                 let base = start + 2 * k * b;
                 let rows = offsets[base] as usize..offsets[(base + b).min(n)] as usize;
-                for q in rows {
-                    let (i, j) = (first[q] as usize, partner[q] as usize);
-                    if j - base >= window.len() {
-                        continue;
+                let mut out = [PairOut::default(); BATCH];
+                let mut sel = [0u8; BATCH];
+                for q0 in rows.clone().step_by(BATCH) {
+                    let len = BATCH.min(rows.end - q0);
+                    // A pair reaching past this task's two blocks waits for the serial pass.
+                    let mut count = 0;
+                    for (k, &j) in list.partner[q0..q0 + len].iter().enumerate() {
+                        sel[count] = k as u8;
+                        count += usize::from((j as usize - base) < window.len());
                     }
-                    // SAFETY: pair q lies in a row of this task's block alone.
-                    let out = kernel(i, j, q, unsafe { history.get(q) });
-                    window[i - base].add(&out);
-                    window[j - base].add_partner(&out);
+                    // SAFETY: pairs q0..q0 + len lie in rows of this task's block alone.
+                    let hist = unsafe { history.slice(q0, len) };
+                    kernel.batch(q0, &sel[..count], list, hist, &mut out);
+                    for &k in &sel[..count] {
+                        let (i, j) = list.pair(q0 + k as usize);
+                        let o = &out[k as usize];
+                        window[i - base].add(o);
+                        window[j - base].add_partner(o);
+                    }
                 }
             });
     }
     for &q in &blocks.far {
         let q = q as usize;
-        let (i, j) = (first[q] as usize, partner[q] as usize);
+        let (i, j) = list.pair(q);
         // SAFETY: the parallel phases are over, so this is the only reference.
-        let out = kernel(i, j, q, unsafe { history.get(q) });
+        let out = kernel.one(i, j, q, unsafe { history.get(q) });
         acc[i].add(&out);
         acc[j].add_partner(&out);
     }
-}
-
-/// Forces of one particle pair (paper eqs. 8–13), i < j, n from i to j.
-///
-/// The slip increment uses the half-step velocities, which are exactly the motion of this step;
-/// the dashpots use the velocities predicted to the end of the step.
-#[inline(always)]
-pub(crate) fn pair_kernel<N: NormalLaw, T: TangentialLaw>(
-    p: &Particles,
-    (i, j): (usize, usize),
-    hist: &mut DVec3,
-    (normal, tangential): (N, T),
-    (slip_dt, predict, approach): (f64, f64, f64),
-    (max_overlap, too_deep, q): (f64, &FirstBad, usize),
-) -> PairOut {
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    let d = p.pos[j] - p.pos[i];
-    let dist2 = d.length_squared();
-    let reach = ri + rj;
-    // Farther than any approach within half a step: no force, and only a spring to release.
-    let far = reach + approach;
-    if dist2 >= far * far {
-        let mut out = PairOut::default();
-        if *hist != DVec3::ZERO {
-            out.dissipated = tangential.elastic_energy(*hist);
-            *hist = DVec3::ZERO;
-        }
-        return out;
-    }
-    let vi = p.vel[i] + predict * p.inv_mass[i] * p.force[i];
-    let vj = p.vel[j] + predict * p.inv_mass[j] * p.force[j];
-    let mut out = PairOut::default();
-    if dist2 >= reach * reach {
-        // Apart: a spring left over from the contact is released as dissipation.
-        if *hist != DVec3::ZERO {
-            out.dissipated = tangential.elastic_energy(*hist);
-            *hist = DVec3::ZERO;
-        }
-        // Within half a step of touching, the dashpot acts for part of the step:
-        // dist < reach + h with h = ½Δt|v_i − v_j|, tested without a square root.
-        let h2 = 0.25 * slip_dt * slip_dt * (vi - vj).length_squared();
-        let lhs = dist2 - reach * reach - h2;
-        if lhs >= 0.0 && lhs * lhs >= 4.0 * reach * reach * h2 {
-            return out;
-        }
-    }
-    let dist = dist2.sqrt();
-    let n = d / dist;
-    let overlap = reach - dist;
-    let m_eff = reduced_mass(p.mass[i], p.mass[j]);
-    let closing = (vi - vj).dot(n);
-    let weight = dashpot_weight(overlap, closing, slip_dt);
-    let nr = normal.respond(overlap, closing, m_eff, weight);
-    out.force = -nr.force * n;
-    out.dissipated += nr.power * slip_dt;
-    if overlap <= 0.0 {
-        return out;
-    }
-    if overlap > max_overlap * 2.0 * ri.min(rj) {
-        too_deep.flag(q);
-    }
-    let rel = |vi: DVec3, vj: DVec3, wi: DVec3, wj: DVec3| vi - vj + (ri * wi + rj * wj).cross(n);
-    let rel_h = rel(p.vel[i], p.vel[j], p.omega[i], p.omega[j]);
-    let rel_p = rel(
-        vi,
-        vj,
-        p.omega[i] + predict * p.inv_inertia[i] * p.torque[i],
-        p.omega[j] + predict * p.inv_inertia[j] * p.torque[j],
-    );
-    *hist = rotate_into_plane(*hist, n);
-    let slip_h = rel_h - n * rel_h.dot(n);
-    let slip_p = rel_p - n * closing;
-    let tr = tangential.respond(hist, slip_h * slip_dt, slip_p, nr.force, m_eff, slip_dt);
-    out.force += tr.force;
-    out.arm = n.cross(tr.force);
-    out.dissipated += tr.dissipated;
-    out
 }
 
 #[cfg(test)]
@@ -262,6 +246,15 @@ mod tests {
         }
         nl.history = vec![DVec3::ZERO; nl.partner.len()];
         nl
+    }
+
+    /// A kernel of one closure, pair by pair.
+    struct Each<F>(F);
+
+    impl<F: Fn(usize, usize, usize, &mut DVec3) -> PairOut + Sync> PairKernel for Each<F> {
+        fn one(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut {
+            (self.0)(i, j, q, hist)
+        }
     }
 
     /// A pair's output that names the pair: force (q+1, i, j), arm (1, 0, 0), dissipation 1.
@@ -320,7 +313,7 @@ mod tests {
             "the pair (3, n−1) reaches past the next block"
         );
         let mut acc = vec![Acc::default(); n];
-        accumulate(&blocks, &mut nl, &mut acc, tag);
+        accumulate(&blocks, &mut nl, &mut acc, &Each(tag));
         let want = brute(&nl, n);
         for (a, w) in acc.iter().zip(&want) {
             // Integer-valued sums below 2^53 are exact in any order.
@@ -352,7 +345,7 @@ mod tests {
                 .build()
                 .expect("pool");
             let mut acc = vec![Acc::default(); n];
-            pool.install(|| accumulate(&blocks, nl, &mut acc, kernel));
+            pool.install(|| accumulate(&blocks, nl, &mut acc, &Each(kernel)));
             acc
         };
         let one = run(1, &mut nl);
@@ -379,7 +372,7 @@ mod tests {
         assert_eq!(blocks.len(), MIN_BLOCK);
         assert!(blocks.far().is_empty());
         let mut acc = vec![Acc::default(); n];
-        accumulate(&blocks, &mut nl, &mut acc, tag);
+        accumulate(&blocks, &mut nl, &mut acc, &Each(tag));
         let want = brute(&nl, n);
         for (a, w) in acc.iter().zip(&want) {
             assert_eq!(a.force, w.force);

@@ -7,7 +7,7 @@ use crate::contact::{
 use crate::first_bad::FirstBad;
 use crate::ledger::{sum_fixed_order, Energy};
 use crate::neighbour::NeighbourList;
-use crate::pairs::{self, pair_kernel, Acc, Blocks};
+use crate::pairs::{self, Acc, Blocks, ContactKernel};
 use crate::particles::{NewParticle, Particles};
 use crate::walls::{Body, WallSums, Walls};
 use glam::DVec3;
@@ -481,21 +481,16 @@ impl<N: NormalLaw, T: TangentialLaw> System<N, T> {
         let (normal, tangential) = self.pair_law;
         let max_overlap = self.config.max_overlap;
         let too_deep = FirstBad::new();
-        pairs::accumulate(
-            &self.blocks,
-            &mut self.neighbours,
-            &mut self.acc,
-            |i, j, q, hist| {
-                pair_kernel(
-                    p,
-                    (i, j),
-                    hist,
-                    (normal, tangential),
-                    (slip_dt, predict, slip_dt * max_speed),
-                    (max_overlap, &too_deep, q),
-                )
-            },
-        );
+        let kernel = ContactKernel {
+            particles: p,
+            laws: (normal, tangential),
+            slip_dt,
+            predict,
+            approach: slip_dt * max_speed,
+            max_overlap,
+            too_deep: &too_deep,
+        };
+        pairs::accumulate(&self.blocks, &mut self.neighbours, &mut self.acc, &kernel);
         if let Some(q) = too_deep.get() {
             let i = self.neighbours.first[q] as usize;
             let j = self.neighbours.partner[q] as usize;
