@@ -209,6 +209,36 @@ fn prepared_bed_is_reused() {
         fs::read(out.join("series.csv")).unwrap() == fs::read(split.join("series.csv")).unwrap(),
         "series.csv differs after resume"
     );
+    // The prepared bed alone, with no fill of the scenario's own, is enough; a tracked particle
+    // that the bed does not hold is bad input naming the key.
+    let fill = "[[particles.fill]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.05, 0.03]\ncount = 600\n";
+    assert!(checkpointed_column().contains(fill));
+    let alone = checkpointed_column().replace(fill, "").replace(
+        "density = 2500.0\n",
+        &format!(
+            "density = 2500.0\nfrom_checkpoint = {:?}\n",
+            ck.display().to_string()
+        ),
+    );
+    let alone = write_scenario("prepared-alone", &alone);
+    let check = |sets: &[&str]| {
+        let mut args = vec!["check", alone.to_str().unwrap()];
+        sets.iter().for_each(|s| args.extend(["--set", s]));
+        raceway(&args)
+    };
+    let ok = check(&[]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let absent = check(&["output.track=[5, 600]"]);
+    let err = String::from_utf8_lossy(&absent.stderr);
+    assert_eq!(absent.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("output.track.1: there is no particle 600 in the prepared bed"),
+        "{err}"
+    );
     // A checkpoint that is not there is bad input naming the key.
     let missing = raceway(&[
         "check",

@@ -204,13 +204,25 @@ fn prepared_bed(sc: &Scenario) -> Result<Option<(SystemState, f64)>, ScenarioErr
     Ok(Some(bed))
 }
 
-/// Every particle centre of a prepared bed must lie inside this scenario's particle box (spheres
-/// may touch its walls, as they did in the run that prepared them), and between two walls of one
-/// axis the box must be wider than the bed's largest sphere (as the scenario's checks ask of
-/// its own particles).
+/// A prepared bed must hold particles, among them every tracked one; every particle centre must
+/// lie inside this scenario's particle box (spheres may touch its walls, as they did in the run
+/// that prepared them), and between two walls of one axis the box must be wider than the bed's
+/// largest sphere (as the scenario's checks ask of its own particles).
 fn check_bed_fits(sc: &Scenario, system: &System) -> Result<(), ScenarioError> {
     let c = system.config();
     let p = &system.particles;
+    if p.is_empty() {
+        return Err(sc.error(
+            "particles.from_checkpoint",
+            "the prepared bed has no particles".to_owned(),
+        ));
+    }
+    if let Some((k, id)) = (sc.output.track.iter().enumerate()).find(|(_, id)| !p.id.contains(id)) {
+        return Err(sc.error(
+            &format!("output.track.{k}"),
+            format!("there is no particle {id} in the prepared bed"),
+        ));
+    }
     let largest = 2.0 * p.max_radius();
     if let Some((a, width)) = sc.particle_box().too_narrow_for(c.walls, largest) {
         return Err(sc.error(

@@ -272,7 +272,8 @@ impl Checker<'_> {
                 self.positive(&key("diameter"), d)?;
             }
         }
-        if self.0.particle_count() == 0 {
+        // A prepared bed brings its own particles (checked when it is read).
+        if p.from_checkpoint.is_none() && self.0.particle_count() == 0 {
             return self.fail(
                 "particles",
                 "there are no particles: add [[particles.insert]] or [[particles.fill]]".to_owned(),
@@ -327,9 +328,11 @@ impl Checker<'_> {
         self.non_negative("output.checkpoint_interval", o.checkpoint_interval)?;
         self.efficiency_and_raceway()?;
         let count = self.0.particle_count();
+        // A prepared bed's particles are known only once it is read, where they are checked.
+        let placed_here = self.0.particles.from_checkpoint.is_none();
         for (i, &id) in o.track.iter().enumerate() {
             let key = format!("output.track.{i}");
-            if usize::try_from(id).map_or(true, |id| id >= count) {
+            if placed_here && usize::try_from(id).map_or(true, |id| id >= count) {
                 return self.fail(
                     &key,
                     format!(
