@@ -2,7 +2,7 @@
 //! and a signal (Ctrl-C, a scheduler's SIGTERM) that stops a run with a checkpoint.
 
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
@@ -135,15 +135,14 @@ fn resume_rejects_bad_checkpoints() {
     }
 }
 
-/// A run can start from another run's checkpoint (a prepared bed): the particles, their springs
-/// and the clock carry over, and the new scenario brings its own gas.
-#[test]
-fn prepared_bed_is_reused() {
+/// Settles the column with its gas off for 0.02 s in the scratch directory `name`; returns the
+/// run's directory (its `checkpoint.bin` is the prepared bed).
+fn prepare_bed(name: &str) -> PathBuf {
     let bed_text = checkpointed_column()
         .replace("velocity = 1.5\n", "velocity = 0.0\n")
         .replace("end_time = 0.05", "end_time = 0.02");
-    let bed = write_scenario("prepared-bed", &bed_text);
-    let bed_out = scratch("prepared-bed-run");
+    let bed = write_scenario(name, &bed_text);
+    let bed_out = scratch(&format!("{name}-run"));
     assert!(raceway(&[
         "run",
         bed.to_str().unwrap(),
@@ -153,6 +152,49 @@ fn prepared_bed_is_reused() {
     ])
     .status
     .success());
+    bed_out
+}
+
+/// A scenario may take all its particles from a prepared bed, with no fill of its own; a
+/// tracked particle that the bed does not hold is bad input naming the key.
+#[test]
+fn a_prepared_bed_alone_is_enough() {
+    let ck = prepare_bed("alone-bed").join("checkpoint.bin");
+    let fill = "[[particles.fill]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.05, 0.03]\ncount = 600\n";
+    assert!(checkpointed_column().contains(fill));
+    let alone = checkpointed_column().replace(fill, "").replace(
+        "density = 2500.0\n",
+        &format!(
+            "density = 2500.0\nfrom_checkpoint = {:?}\n",
+            ck.display().to_string()
+        ),
+    );
+    let alone = write_scenario("prepared-alone", &alone);
+    let check = |sets: &[&str]| {
+        let mut args = vec!["check", alone.to_str().unwrap()];
+        sets.iter().for_each(|s| args.extend(["--set", s]));
+        raceway(&args)
+    };
+    let ok = check(&[]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let absent = check(&["output.track=[5, 600]"]);
+    let err = String::from_utf8_lossy(&absent.stderr);
+    assert_eq!(absent.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("output.track.1: there is no particle 600 in the prepared bed"),
+        "{err}"
+    );
+}
+
+/// A run can start from another run's checkpoint (a prepared bed): the particles, their springs
+/// and the clock carry over, and the new scenario brings its own gas.
+#[test]
+fn prepared_bed_is_reused() {
+    let bed_out = prepare_bed("prepared-bed");
     let ck = bed_out.join("checkpoint.bin");
     let blown = write_scenario("prepared-blown", &checkpointed_column());
     let out = scratch("prepared-blown-run");
@@ -208,36 +250,6 @@ fn prepared_bed_is_reused() {
     assert!(
         fs::read(out.join("series.csv")).unwrap() == fs::read(split.join("series.csv")).unwrap(),
         "series.csv differs after resume"
-    );
-    // The prepared bed alone, with no fill of the scenario's own, is enough; a tracked particle
-    // that the bed does not hold is bad input naming the key.
-    let fill = "[[particles.fill]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.05, 0.05, 0.03]\ncount = 600\n";
-    assert!(checkpointed_column().contains(fill));
-    let alone = checkpointed_column().replace(fill, "").replace(
-        "density = 2500.0\n",
-        &format!(
-            "density = 2500.0\nfrom_checkpoint = {:?}\n",
-            ck.display().to_string()
-        ),
-    );
-    let alone = write_scenario("prepared-alone", &alone);
-    let check = |sets: &[&str]| {
-        let mut args = vec!["check", alone.to_str().unwrap()];
-        sets.iter().for_each(|s| args.extend(["--set", s]));
-        raceway(&args)
-    };
-    let ok = check(&[]);
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
-    let absent = check(&["output.track=[5, 600]"]);
-    let err = String::from_utf8_lossy(&absent.stderr);
-    assert_eq!(absent.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("output.track.1: there is no particle 600 in the prepared bed"),
-        "{err}"
     );
     // A checkpoint that is not there is bad input naming the key.
     let missing = raceway(&[

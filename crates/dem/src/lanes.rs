@@ -219,66 +219,34 @@ impl Neg for V4 {
     }
 }
 
-/// A vector scaled by one value per lane, as `f64 * DVec3` does component by component.
-impl Mul<V4> for F4 {
-    type Output = V4;
-    #[inline(always)]
-    fn mul(self, v: V4) -> V4 {
-        V4 {
-            x: self * v.x,
-            y: self * v.y,
-            z: self * v.z,
+/// A vector scaled by one value per lane (or one for all), component by component, as
+/// `f64 * DVec3` and `DVec3 / f64` do.
+macro_rules! scale {
+    ($tr:ident, $f:ident, $op:tt, $s:ty) => {
+        impl $tr<$s> for V4 {
+            type Output = V4;
+            #[inline(always)]
+            fn $f(self, s: $s) -> V4 {
+                V4 { x: self.x $op s, y: self.y $op s, z: self.z $op s }
+            }
         }
-    }
+    };
+    (left $s:ty) => {
+        impl Mul<V4> for $s {
+            type Output = V4;
+            #[inline(always)]
+            fn mul(self, v: V4) -> V4 {
+                V4 { x: self * v.x, y: self * v.y, z: self * v.z }
+            }
+        }
+    };
 }
 
-impl Mul<F4> for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn mul(self, s: F4) -> V4 {
-        V4 {
-            x: self.x * s,
-            y: self.y * s,
-            z: self.z * s,
-        }
-    }
-}
-
-impl Mul<f64> for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn mul(self, s: f64) -> V4 {
-        V4 {
-            x: self.x * s,
-            y: self.y * s,
-            z: self.z * s,
-        }
-    }
-}
-
-impl Div<F4> for V4 {
-    type Output = V4;
-    #[inline(always)]
-    fn div(self, s: F4) -> V4 {
-        V4 {
-            x: self.x / s,
-            y: self.y / s,
-            z: self.z / s,
-        }
-    }
-}
-
-impl Mul<V4> for f64 {
-    type Output = V4;
-    #[inline(always)]
-    fn mul(self, v: V4) -> V4 {
-        V4 {
-            x: self * v.x,
-            y: self * v.y,
-            z: self * v.z,
-        }
-    }
-}
+scale!(Mul, mul, *, F4);
+scale!(Mul, mul, *, f64);
+scale!(Div, div, /, F4);
+scale!(left F4);
+scale!(left f64);
 
 impl V4 {
     pub const ZERO: V4 = V4 {
