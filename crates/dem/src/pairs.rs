@@ -146,14 +146,25 @@ pub(crate) trait PairKernel: Sync {
     /// Pair q = (i, j), i < j, with its tangential spring.
     fn one(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut;
 
-    /// The pairs q0 + k for k in `sel` (ascending), each with its spring `hist[k]`, writing
-    /// `out[k]`: the same outputs as [`PairKernel::one`] pair by pair, however they are grouped.
-    fn batch(&self, q0: usize, sel: &[u8], list: List, hist: &mut [DVec3], out: &mut [PairOut]) {
-        for &k in sel {
+    /// The pairs q0 + k for k in `sel` (ascending), each with its spring `hist[k]`: the same
+    /// outputs as [`PairKernel::one`] pair by pair, however they are grouped. Returns how many
+    /// of `sel` to add to the sums, having moved those to its front in order and written their
+    /// `out[k]`; the others' outputs are all +0, which would change no sum (a sum that starts at
+    /// +0 never becomes −0).
+    fn batch(
+        &self,
+        q0: usize,
+        sel: &mut [u8],
+        list: List,
+        hist: &mut [DVec3],
+        out: &mut [PairOut],
+    ) -> usize {
+        for &k in sel.iter() {
             let (k, q) = (k as usize, q0 + k as usize);
             let (i, j) = list.pair(q);
             out[k] = self.one(i, j, q, &mut hist[k]);
         }
+        sel.len()
     }
 }
 
@@ -211,8 +222,8 @@ pub(crate) fn accumulate<K: PairKernel>(
                     }
                     // SAFETY: pairs q0..q0 + len lie in rows of this task's block alone.
                     let hist = unsafe { history.slice(q0, len) };
-                    kernel.batch(q0, &sel[..count], list, hist, &mut out);
-                    for &k in &sel[..count] {
+                    let kept = kernel.batch(q0, &mut sel[..count], list, hist, &mut out);
+                    for &k in &sel[..kept] {
                         let (i, j) = list.pair(q0 + k as usize);
                         let o = &out[k as usize];
                         window[i - base].add(o);

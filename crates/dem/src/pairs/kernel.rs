@@ -201,21 +201,33 @@ impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
         out
     }
 
-    /// Pairs beyond reach are settled one by one; those within reach go four at a time, and the
-    /// last few one by one.
+    /// Pairs beyond reach are settled one by one, and only those that release a spring are kept;
+    /// those within reach go four at a time, and the last few one by one.
     #[inline(always)]
-    fn batch(&self, q0: usize, sel: &[u8], list: List, hist: &mut [DVec3], out: &mut [PairOut]) {
+    fn batch(
+        &self,
+        q0: usize,
+        sel: &mut [u8],
+        list: List,
+        hist: &mut [DVec3],
+        out: &mut [PairOut],
+    ) -> usize {
         let mut near = [0u8; BATCH];
-        let mut count = 0;
-        for &k in sel {
+        let (mut count, mut kept) = (0, 0);
+        for s in 0..sel.len() {
+            let k = sel[s];
             let ku = k as usize;
             match self.beyond_reach(list.pair(q0 + ku), &mut hist[ku]) {
+                // The energy of a released spring is ½k_t|δ|² ≥ +0: zero means all +0.
+                Some(o) if o.dissipated == 0.0 => continue,
                 Some(o) => out[ku] = o,
                 None => {
                     near[count] = k;
                     count += 1;
                 }
             }
+            sel[kept] = k;
+            kept += 1;
         }
         let groups = near[..count].chunks_exact(LANES);
         let rest = groups.remainder();
@@ -227,6 +239,7 @@ impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
             let (i, j) = list.pair(q);
             out[k] = self.one(i, j, q, &mut hist[k]);
         }
+        kept
     }
 }
 
@@ -349,9 +362,17 @@ mod tests {
                 .collect();
             let mut hist_four = hist0.clone();
             let mut got = vec![PairOut::default(); first.len()];
-            let sel: Vec<u8> = (0..first.len() as u8).collect();
-            four.batch(0, &sel, list, &mut hist_four, &mut got);
+            let mut sel: Vec<u8> = (0..first.len() as u8).collect();
+            let kept = four.batch(0, &mut sel, list, &mut hist_four, &mut got);
             let b = |v: DVec3| v.to_array().map(f64::to_bits);
+            // The pairs left out are those whose output is all +0; the kept stay in order.
+            prop_assert!(sel[..kept].windows(2).all(|w| w[0] < w[1]));
+            for q in (0..first.len()).filter(|&q| !sel[..kept].contains(&(q as u8))) {
+                let zero = [0.0f64.to_bits(); 3];
+                prop_assert_eq!(b(want[q].force), zero, "left out pair {}", q);
+                prop_assert_eq!(b(want[q].arm), zero);
+                prop_assert_eq!(want[q].dissipated.to_bits(), 0.0f64.to_bits());
+            }
             for q in 0..first.len() {
                 prop_assert_eq!(b(got[q].force), b(want[q].force), "force of pair {}", q);
                 prop_assert_eq!(b(got[q].arm), b(want[q].arm), "lever of pair {}", q);
