@@ -330,7 +330,7 @@ mod tests {
 
     #[test]
     fn every_lane_operation_is_the_scalar_one() {
-        for (n, &a0) in AWKWARD.iter().enumerate() {
+        for n in 0..AWKWARD.len() {
             let a = std::array::from_fn(|l| AWKWARD[(n + l) % AWKWARD.len()]);
             for &b0 in &AWKWARD {
                 let b = std::array::from_fn(|l| {
@@ -369,7 +369,6 @@ mod tests {
                 }
                 assert_eq!(both.any(), (0..LANES).any(|l| a[l] < b[l] && a[l] > 0.0));
             }
-            let _ = a0;
         }
     }
 

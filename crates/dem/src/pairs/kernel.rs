@@ -49,100 +49,12 @@ impl<N: NormalLaw, T: TangentialLaw> ContactKernel<'_, N, T> {
         Some(out)
     }
 
-    /// [`PairKernel::one`] for four pairs within reach, lane l being pair `q0 + ks[l]`.
-    #[inline(always)]
-    fn four(
-        &self,
-        q0: usize,
-        ks: [u8; LANES],
-        list: List,
-        hist: &mut [DVec3],
-        out: &mut [PairOut],
-    ) {
-        let p = self.particles;
-        let (normal, tangential) = self.laws;
-        let (slip_dt, predict) = (self.slip_dt, self.predict);
-        let zero = F4::splat(0.0);
-        let ij: [(usize, usize); LANES] = std::array::from_fn(|l| list.pair(q0 + ks[l] as usize));
-        let fi: [usize; LANES] = std::array::from_fn(|l| ij[l].0);
-        let fj: [usize; LANES] = std::array::from_fn(|l| ij[l].1);
-        let scalar = |col: &[f64], at: &[usize; LANES]| F4::new(at.map(|k| col[k]));
-        let vector = |col: &[DVec3], at: &[usize; LANES]| V4::gather(|l| col[at[l]]);
-        let (ri, rj) = (scalar(&p.radius, &fi), scalar(&p.radius, &fj));
-        let d = vector(&p.pos, &fj) - vector(&p.pos, &fi);
-        let (vel_i, vel_j) = (vector(&p.vel, &fi), vector(&p.vel, &fj));
-        let (omega_i, omega_j) = (vector(&p.omega, &fi), vector(&p.omega, &fj));
-        let vi = vel_i + (predict * scalar(&p.inv_mass, &fi)) * vector(&p.force, &fi);
-        let vj = vel_j + (predict * scalar(&p.inv_mass, &fj)) * vector(&p.force, &fj);
-        let hist0 = V4::gather(|l| hist[ks[l] as usize]);
-        let dist2 = d.length_squared();
-        let reach = ri + rj;
-
-        let apart = dist2.ge(reach * reach);
-        let release = apart & hist0.nonzero();
-        let released = release.select(tangential.elastic_energy_lanes(hist0), zero);
-        let hist1 = release.select_v(V4::ZERO, hist0);
-        let h2 = 0.25 * slip_dt * slip_dt * (vi - vj).length_squared();
-        let lhs = dist2 - reach * reach - h2;
-        let skip = apart & lhs.ge(zero) & (lhs * lhs).ge(4.0 * reach * reach * h2);
-
-        let dist = dist2.sqrt();
-        let n = d / dist;
-        let overlap = reach - dist;
-        let m_eff = scalar(&p.mass, &fi) * scalar(&p.mass, &fj)
-            / (scalar(&p.mass, &fi) + scalar(&p.mass, &fj));
-        let closing = (vi - vj).dot(n);
-        let weight = dashpot_weight_lanes(overlap, closing, slip_dt);
-        let (f_n, power) = normal.respond_lanes(overlap, closing, m_eff, weight);
-        let push = -f_n * n;
-        let damped = released + power * slip_dt;
-        let touching = !overlap.le(zero) & !skip;
-        let deep = touching & overlap.gt(self.max_overlap * 2.0 * ri.min(rj));
-
-        let rel = |vi: V4, vj: V4, wi: V4, wj: V4| vi - vj + (ri * wi + rj * wj).cross(n);
-        let rel_h = rel(vel_i, vel_j, omega_i, omega_j);
-        let wpi = omega_i + (predict * scalar(&p.inv_inertia, &fi)) * vector(&p.torque, &fi);
-        let wpj = omega_j + (predict * scalar(&p.inv_inertia, &fj)) * vector(&p.torque, &fj);
-        let rel_p = rel(vi, vj, wpi, wpj);
-        let mut spring = rotate_into_plane_lanes(hist1, n);
-        let slip_h = rel_h - n * rel_h.dot(n);
-        let slip_p = rel_p - n * closing;
-        let (f_t, lost) =
-            tangential.respond_lanes(&mut spring, slip_h * slip_dt, slip_p, f_n, m_eff, slip_dt);
-
-        let force = touching.select_v(push + f_t, skip.select_v(V4::ZERO, push));
-        let arm = touching.select_v(n.cross(f_t), V4::ZERO);
-        let dissipated = touching.select(damped + lost, skip.select(released, damped));
-        let spring = touching.select_v(spring, hist1);
-        let (force, arm, spring) = (force.lanes(), arm.lanes(), spring.lanes());
-        let dissipated = dissipated.to_array();
-        for l in 0..LANES {
-            let k = ks[l] as usize;
-            out[k] = PairOut {
-                force: force[l],
-                arm: arm[l],
-                dissipated: dissipated[l],
-            };
-            hist[k] = spring[l];
-        }
-        if deep.any() {
-            for l in (0..LANES).filter(|&l| deep.holds(l)) {
-                self.too_deep.flag(q0 + ks[l] as usize);
-            }
-        }
-    }
-}
-
-impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
-    /// Forces of one particle pair (paper eqs. 8–13), i < j, n from i to j.
+    /// Forces of one particle pair within reach (paper eqs. 8–13), i < j, n from i to j.
     ///
     /// The slip increment uses the half-step velocities, which are exactly the motion of this
     /// step; the dashpots use the velocities predicted to the end of the step.
     #[inline(always)]
-    fn one(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut {
-        if let Some(out) = self.beyond_reach((i, j), hist) {
-            return out;
-        }
+    fn within_reach(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut {
         let p = self.particles;
         let (normal, tangential) = self.laws;
         let (slip_dt, predict) = (self.slip_dt, self.predict);
@@ -201,6 +113,99 @@ impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
         out
     }
 
+    /// [`Self::within_reach`] for four pairs, lane l being pair `q0 + ks[l]`.
+    #[inline(always)]
+    fn four(
+        &self,
+        q0: usize,
+        ks: [u8; LANES],
+        list: List,
+        hist: &mut [DVec3],
+        out: &mut [PairOut],
+    ) {
+        let p = self.particles;
+        let (normal, tangential) = self.laws;
+        let (slip_dt, predict) = (self.slip_dt, self.predict);
+        let zero = F4::splat(0.0);
+        let ij: [(usize, usize); LANES] = std::array::from_fn(|l| list.pair(q0 + ks[l] as usize));
+        let fi: [usize; LANES] = std::array::from_fn(|l| ij[l].0);
+        let fj: [usize; LANES] = std::array::from_fn(|l| ij[l].1);
+        let scalar = |col: &[f64], at: &[usize; LANES]| F4::new(at.map(|k| col[k]));
+        let vector = |col: &[DVec3], at: &[usize; LANES]| V4::gather(|l| col[at[l]]);
+        let (ri, rj) = (scalar(&p.radius, &fi), scalar(&p.radius, &fj));
+        let d = vector(&p.pos, &fj) - vector(&p.pos, &fi);
+        let (vel_i, vel_j) = (vector(&p.vel, &fi), vector(&p.vel, &fj));
+        let (omega_i, omega_j) = (vector(&p.omega, &fi), vector(&p.omega, &fj));
+        let vi = vel_i + (predict * scalar(&p.inv_mass, &fi)) * vector(&p.force, &fi);
+        let vj = vel_j + (predict * scalar(&p.inv_mass, &fj)) * vector(&p.force, &fj);
+        let hist0 = V4::gather(|l| hist[ks[l] as usize]);
+        let dist2 = d.length_squared();
+        let reach = ri + rj;
+
+        let apart = dist2.ge(reach * reach);
+        let release = apart & hist0.nonzero();
+        let released = release.select(tangential.elastic_energy_lanes(hist0), zero);
+        let hist1 = release.select_v(V4::ZERO, hist0);
+        let h2 = 0.25 * slip_dt * slip_dt * (vi - vj).length_squared();
+        let lhs = dist2 - reach * reach - h2;
+        let skip = apart & lhs.ge(zero) & (lhs * lhs).ge(4.0 * reach * reach * h2);
+
+        let dist = dist2.sqrt();
+        let n = d / dist;
+        let overlap = reach - dist;
+        let (mi, mj) = (scalar(&p.mass, &fi), scalar(&p.mass, &fj));
+        let m_eff = mi * mj / (mi + mj);
+        let closing = (vi - vj).dot(n);
+        let weight = dashpot_weight_lanes(overlap, closing, slip_dt);
+        let (f_n, power) = normal.respond_lanes(overlap, closing, m_eff, weight);
+        let push = -f_n * n;
+        let damped = released + power * slip_dt;
+        let touching = !overlap.le(zero) & !skip;
+        let deep = touching & overlap.gt(self.max_overlap * 2.0 * ri.min(rj));
+
+        let rel = |vi: V4, vj: V4, wi: V4, wj: V4| vi - vj + (ri * wi + rj * wj).cross(n);
+        let rel_h = rel(vel_i, vel_j, omega_i, omega_j);
+        let wpi = omega_i + (predict * scalar(&p.inv_inertia, &fi)) * vector(&p.torque, &fi);
+        let wpj = omega_j + (predict * scalar(&p.inv_inertia, &fj)) * vector(&p.torque, &fj);
+        let rel_p = rel(vi, vj, wpi, wpj);
+        let mut spring = rotate_into_plane_lanes(hist1, n);
+        let slip_h = rel_h - n * rel_h.dot(n);
+        let slip_p = rel_p - n * closing;
+        let (f_t, lost) =
+            tangential.respond_lanes(&mut spring, slip_h * slip_dt, slip_p, f_n, m_eff, slip_dt);
+
+        let force = touching.select_v(push + f_t, skip.select_v(V4::ZERO, push));
+        let arm = touching.select_v(n.cross(f_t), V4::ZERO);
+        let dissipated = touching.select(damped + lost, skip.select(released, damped));
+        let spring = touching.select_v(spring, hist1);
+        let (force, arm, spring) = (force.lanes(), arm.lanes(), spring.lanes());
+        let dissipated = dissipated.to_array();
+        for l in 0..LANES {
+            let k = ks[l] as usize;
+            out[k] = PairOut {
+                force: force[l],
+                arm: arm[l],
+                dissipated: dissipated[l],
+            };
+            hist[k] = spring[l];
+        }
+        if deep.any() {
+            for l in (0..LANES).filter(|&l| deep.holds(l)) {
+                self.too_deep.flag(q0 + ks[l] as usize);
+            }
+        }
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
+    #[inline(always)]
+    fn one(&self, i: usize, j: usize, q: usize, hist: &mut DVec3) -> PairOut {
+        match self.beyond_reach((i, j), hist) {
+            Some(out) => out,
+            None => self.within_reach(i, j, q, hist),
+        }
+    }
+
     /// Pairs beyond reach are settled one by one, and only those that release a spring are kept;
     /// those within reach go four at a time, and the last few one by one.
     #[inline(always)]
@@ -237,7 +242,7 @@ impl<N: NormalLaw, T: TangentialLaw> PairKernel for ContactKernel<'_, N, T> {
         for &k in rest {
             let (k, q) = (k as usize, q0 + k as usize);
             let (i, j) = list.pair(q);
-            out[k] = self.one(i, j, q, &mut hist[k]);
+            out[k] = self.within_reach(i, j, q, &mut hist[k]);
         }
         kept
     }
