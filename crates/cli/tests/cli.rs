@@ -345,7 +345,12 @@ fn a_deleted_output_directory_stops_the_run_with_exit_1() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
-    fs::remove_dir_all(&out).unwrap();
+    // Renamed away first, so the run sees the whole directory vanish at once rather than
+    // catching `remove_dir_all` half-way (a subdirectory gone, the directory still there).
+    let trash = out.with_file_name("deleted-out-trash");
+    let _ = fs::remove_dir_all(&trash);
+    fs::rename(&out, &trash).unwrap();
+    fs::remove_dir_all(&trash).unwrap();
     let (status, stderr) = common::finish_within(
         &mut child,
         std::time::Duration::from_secs(120),
