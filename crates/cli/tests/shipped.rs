@@ -3,8 +3,8 @@
 //! As shipped, the blast starts after the fill and settling (0.6 s of a 60,000-particle bed, many
 //! minutes), so here it starts 0.5 ms after the particles are placed and ramps up over 0.5 ms,
 //! and a fill of more than [`MAX_FILL`] particles is cut to that many (minutes of CI otherwise):
-//! the geometry, grid, tuyere, sources and sinks of each file meet 1.5 ms of full blast (more
-//! than 150 DEM steps).
+//! the geometry, grid, tuyere, sources and sinks of each file meet 3.5 ms of full blast (more
+//! than 150 DEM steps at the furnace scenarios' 2.35e-5 s).
 
 use std::path::PathBuf;
 
@@ -63,7 +63,7 @@ fn each_shipped_blast_runs_without_diverging() {
         } else {
             &["gas.inlet.0.start=0.0005", "gas.inlet.0.ramp=0.0005"]
         };
-        for set in blast.iter().chain(&["run.end_time=0.0025"]) {
+        for set in blast.iter().chain(&["run.end_time=0.0045"]) {
             args.extend(["--set".into(), set.to_string()]);
         }
         if fill_count(&text).is_some_and(|n| n > MAX_FILL) {

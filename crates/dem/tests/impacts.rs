@@ -143,9 +143,10 @@ fn unequal_impact(e: f64, gap: f64, per_contact: f64) -> (f64, f64, f64) {
 const GAPS: [f64; 3] = [0.37e-4, 1.13e-4, 2.71e-4];
 
 /// Steps per contact time and the restitutions checked with them: the contract's default step
-/// for strong and weak damping, and the coarser step of the shipped laboratory scenarios
-/// (`run.dt = 7.5e-6` s, t_c/25) with their e = 0.9. (At t_c/25, e = 0.3 rebounds 1.1% low.)
-const CASES: [(f64, &[f64]); 2] = [(50.0, &[0.3, 0.9]), (25.0, &[0.9])];
+/// for strong and weak damping, and the coarser step of the shipped scenarios (t_c/25) with
+/// their restitutions, 0.9 in the laboratory and 0.5 at furnace scale. (At t_c/25, e = 0.3
+/// rebounds 1.1% low.)
+const CASES: [(f64, &[f64]); 2] = [(50.0, &[0.3, 0.9]), (25.0, &[0.5, 0.9])];
 
 /// Rebound within 1% of e and contact duration within 2% of t_c, at every gap.
 fn check_rebound(impact: fn(f64, f64, f64) -> (f64, f64, f64)) {
