@@ -545,13 +545,38 @@ fn finish(result: Result<Outcome, RunError>, out: &Path, quiet: bool) -> ExitCod
             ExitCode::from(1)
         }
         Err(e) => {
-            eprintln!(
-                "error: {e}; the output written so far is kept in {}",
-                out.display()
-            );
+            let gone = match &e {
+                RunError::Output(o) => missing_below(out, &o.path),
+                _ => None,
+            };
+            match gone {
+                Some(dir) => eprintln!(
+                    "error: {e}; the directory {} is gone, with what was written to it; the rest \
+                     of the output is kept in {}",
+                    dir.display(),
+                    out.display()
+                ),
+                None => eprintln!(
+                    "error: {e}; the output written so far is kept in {}",
+                    out.display()
+                ),
+            }
             ExitCode::from(1)
         }
     }
+}
+
+/// The outermost directory between `out` and the file `path` inside it that no longer exists.
+fn missing_below(out: &Path, path: &Path) -> Option<PathBuf> {
+    let inner = path.parent()?.strip_prefix(out).ok()?;
+    let mut dir = out.to_path_buf();
+    for part in inner.components() {
+        dir.push(part);
+        if !dir.is_dir() {
+            return Some(dir);
+        }
+    }
+    None
 }
 
 fn run_command(path: &Path, out: Option<PathBuf>, sets: &[String], opts: RunOpts) -> ExitCode {

@@ -321,14 +321,11 @@ fn memory_is_estimated_and_a_grid_too_large_is_refused() {
     assert!(!out.exists());
 }
 
-/// An output directory deleted under a running run: the next file the run cannot write (here
-/// its checkpoint, which used to exit 2 as if the input were bad) stops it with exit 1, naming
-/// that file and saying the directory is gone.
-#[test]
-fn a_deleted_output_directory_stops_the_run_with_exit_1() {
+/// A run of the settle box that would go on for ever, writing a snapshot every millisecond, once
+/// its `series.csv` exists and half a second more has passed.
+fn endless_run(out: &std::path::Path) -> std::process::Child {
     let sc = root().join("examples/settle-box.toml");
-    let out = scratch("deleted-out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_raceway"))
+    let child = Command::new(env!("CARGO_BIN_EXE_raceway"))
         .args(["run", sc.to_str().unwrap(), "--quiet", "--threads", "1"])
         .args(["--out", out.to_str().unwrap()])
         .args([
@@ -345,12 +342,26 @@ fn a_deleted_output_directory_stops_the_run_with_exit_1() {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
-    // Renamed away first, so the run sees the whole directory vanish at once rather than
-    // catching `remove_dir_all` half-way (a subdirectory gone, the directory still there).
-    let trash = out.with_file_name("deleted-out-trash");
+    child
+}
+
+/// Removes `dir` at once, as the run sees it: renamed away first, so that the run cannot catch
+/// `remove_dir_all` half-way (a subdirectory gone, the directory still there).
+fn delete_at_once(dir: &std::path::Path) {
+    let trash = dir.with_extension("trash");
     let _ = fs::remove_dir_all(&trash);
-    fs::rename(&out, &trash).unwrap();
+    fs::rename(dir, &trash).unwrap();
     fs::remove_dir_all(&trash).unwrap();
+}
+
+/// An output directory deleted under a running run: the next file the run cannot write (here
+/// its checkpoint, which used to exit 2 as if the input were bad) stops it with exit 1, naming
+/// that file and saying the directory is gone.
+#[test]
+fn a_deleted_output_directory_stops_the_run_with_exit_1() {
+    let out = scratch("deleted-out");
+    let mut child = endless_run(&out);
+    delete_at_once(&out);
     let (status, stderr) = common::finish_within(
         &mut child,
         std::time::Duration::from_secs(120),
@@ -360,6 +371,28 @@ fn a_deleted_output_directory_stops_the_run_with_exit_1() {
     assert!(stderr.contains("cannot write output: "), "{stderr}");
     assert!(stderr.contains(out.to_str().unwrap()), "{stderr}");
     assert!(stderr.contains("is gone"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+}
+
+/// Only the snapshots' directory deleted: the run stops with exit 1, says that directory is gone
+/// and that the rest of the output is kept.
+#[test]
+fn a_deleted_snapshot_directory_is_named() {
+    let out = scratch("deleted-snapshots");
+    let mut child = endless_run(&out);
+    let snapshots = out.join("snapshots");
+    delete_at_once(&snapshots);
+    let (status, stderr) = common::finish_within(
+        &mut child,
+        std::time::Duration::from_secs(120),
+        "the run went on for two minutes after its snapshots were deleted",
+    );
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let named = format!("the directory {} is gone", snapshots.display());
+    assert!(stderr.contains(&named), "{stderr}");
+    let kept = format!("the rest of the output is kept in {}", out.display());
+    assert!(stderr.contains(&kept), "{stderr}");
+    assert!(out.join("series.csv").exists());
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
 }
 
