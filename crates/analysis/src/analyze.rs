@@ -196,9 +196,10 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
     let raceway = raceway_stats(&on_base, tuyere.as_ref());
     let descent = on_base("burden_descent");
-    let (burden, smoothed) = match &descent {
-        Some(d) => burden_stats(d, &frame, &opts.thresholds),
-        None => (None, None),
+    let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
+    let (burden, smoothed, travel) = match &descent {
+        Some(d) => burden_stats(d, &frame, &opts.thresholds, diameter),
+        None => (None, None, None),
     };
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
     let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
@@ -214,6 +215,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             .map(|(r, t)| r.depth_mean / t.diameter),
         long_term: pressure_stats.as_ref().map(long_term_evidence),
         stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
+        burden_travel: travel,
     };
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
     let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
@@ -569,18 +571,28 @@ fn raceway_stats(
     })
 }
 
-/// The burden's statistics and its smoothed descent; `None` when it does not descend.
-fn burden_stats(descent: &[f64], f: &Frame, th: &Thresholds) -> (Option<Burden>, Option<Vec<f64>>) {
+/// The burden's statistics, its smoothed descent, and how many particle `diameter`s its mean
+/// descent carries it over the window; no statistics when it does not descend, or descends
+/// less than `min_travel` diameters.
+fn burden_stats(
+    descent: &[f64],
+    f: &Frame,
+    th: &Thresholds,
+    diameter: Option<f64>,
+) -> (Option<Burden>, Option<Vec<f64>>, Option<f64>) {
     let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
     if finite.is_empty() {
-        return (None, None);
+        return (None, None, None);
     }
     let (mean, _) = mean_std(&finite);
     let period = 1.0 / f.cutoff;
     let smoothing = th.stop_smoothing * period;
     let smoothed = moving_mean(descent, ((smoothing / f.dt).round() as usize).max(1));
-    if mean <= 0.0 {
-        return (None, Some(smoothed));
+    let travel = diameter
+        .filter(|&d| d > 0.0)
+        .map(|d| mean * f.n as f64 * f.dt / d);
+    if mean <= 0.0 || travel.is_some_and(|t| t < th.min_travel) {
+        return (None, Some(smoothed), travel);
     }
     let min_duration = th.stop_duration * period;
     let s: Stoppages = stoppages(
@@ -600,7 +612,7 @@ fn burden_stats(descent: &[f64], f: &Frame, th: &Thresholds) -> (Option<Burden>,
         min_duration,
         smoothing,
     };
-    (Some(burden), Some(smoothed))
+    (Some(burden), Some(smoothed), travel)
 }
 
 /// Writes `value` as pretty JSON to `path` through a temporary file, so that a failed write

@@ -34,6 +34,9 @@ pub struct Thresholds {
     pub min_stoppages: f64,
     /// ... covering at least this fraction of the window.
     pub min_stopped_fraction: f64,
+    /// Stoppages are judged only when the mean descent carries the burden at least this many
+    /// particle diameters over the window: a burden that stands still has no descent to stop.
+    pub min_travel: f64,
 }
 
 impl Default for Thresholds {
@@ -48,6 +51,7 @@ impl Default for Thresholds {
             stop_smoothing: 0.25,
             min_stoppages: 2.0,
             min_stopped_fraction: 0.05,
+            min_travel: 1.0,
         }
     }
 }
@@ -60,7 +64,7 @@ impl Thresholds {
     }
 
     /// The names, as `--threshold` takes them, in table order.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 10] = [
         "open_fraction",
         "min_depth",
         "long_term_share",
@@ -70,6 +74,7 @@ impl Thresholds {
         "stop_smoothing",
         "min_stoppages",
         "min_stopped_fraction",
+        "min_travel",
     ];
 
     fn slot(&mut self, name: &str) -> Option<&mut f64> {
@@ -83,6 +88,7 @@ impl Thresholds {
             "stop_smoothing" => &mut self.stop_smoothing,
             "min_stoppages" => &mut self.min_stoppages,
             "min_stopped_fraction" => &mut self.min_stopped_fraction,
+            "min_travel" => &mut self.min_travel,
             _ => return None,
         })
     }
@@ -139,6 +145,9 @@ pub struct Evidence {
     pub long_term: Option<(f64, f64)>,
     /// Stoppage count and stopped fraction; `None` without a descending burden.
     pub stoppages: Option<(usize, f64)>,
+    /// How far the mean descent carries the burden over the window, in particle diameters;
+    /// `None` when the series has no descent or the run no particle diameter.
+    pub burden_travel: Option<f64>,
 }
 
 /// The verdict and its reasons, one sentence each, with the numbers against the thresholds.
@@ -201,7 +210,14 @@ fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) ->
 /// Whether the burden stops repeatedly, with its reason.
 fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
     let Some((count, fraction)) = e.stoppages else {
-        reasons.push("the burden does not descend on average: stoppages are not judged".into());
+        reasons.push(match e.burden_travel {
+            Some(travel) if travel > 0.0 => format!(
+                "the burden stands nearly still: its mean descent carries it {travel:.2} particle \
+                 diameters over the window (min_travel {}), so stoppages are not judged",
+                th.min_travel
+            ),
+            _ => "the burden does not descend on average: stoppages are not judged".into(),
+        });
         return false;
     };
     let present = count as f64 >= th.min_stoppages && fraction >= th.min_stopped_fraction;
@@ -230,6 +246,7 @@ mod tests {
             depth_in_diameters: Some(10.0),
             long_term: Some((0.2, 0.01)),
             stoppages: Some((0, 0.0)),
+            burden_travel: Some(20.0),
         }
     }
 

@@ -34,8 +34,13 @@ impl Noise {
 
 /// A synthetic laboratory run, 0 to 3 s at 1 ms, whose tap pressure is 1800 Pa plus a 1.5 Hz
 /// swing of `slow` Pa and uniform noise of ±`fast` Pa, and whose kinetic energy swings in
-/// anti-phase. The burden descends at 2 mm/s, stopping for 0.2 s at each of `stops` (s).
+/// anti-phase. The burden descends at 20 mm/s, stopping for 0.2 s at each of `stops` (s).
 fn synthetic_run(dir: &Path, slow: f64, fast: f64, stops: &[f64]) {
+    descending_run(dir, slow, fast, stops, 20e-3);
+}
+
+/// [`synthetic_run`] with the burden descending at `speed` m/s between its stops.
+fn descending_run(dir: &Path, slow: f64, fast: f64, stops: &[f64], speed: f64) {
     let mut noise = Noise(11);
     let mut csv = String::from(
         "time,particles,kinetic_energy,dissipated_energy,blast_energy,raceway_depth,\
@@ -47,7 +52,7 @@ fn synthetic_run(dir: &Path, slow: f64, fast: f64, stops: &[f64]) {
         let p = 1800.0 + slow * phase + fast * noise.next();
         let ke = 0.08 - 0.01 * (slow / 200.0) * phase + 0.002 * noise.next();
         let stopped = stops.iter().any(|&s| t >= s && t < s + 0.2);
-        let descent = if stopped { 0.0 } else { 2e-3 } + 2e-4 * noise.next();
+        let descent = if stopped { 0.0 } else { speed } + 0.1 * speed * noise.next();
         let _ = writeln!(
             csv,
             "{t},60000,{ke},{},{},0.1,0.05,0.0002,{descent},{p}",
@@ -143,8 +148,8 @@ fn noise_is_stable_and_repeated_stoppages_are_not() {
     let b = &analysis(&dir)["burden"];
     assert_eq!(b["stoppages"].as_u64(), Some(3), "{b}");
     // Planted: 3 × 0.2 s of 2 s. The moving mean over w = 0.25/8.754 Hz = 28.6 ms turns each
-    // edge into a ramp from 0 to 2 mm/s across w, which crosses the threshold (0.2 × the mean of
-    // 1.4 mm/s = 0.28 mm/s, 0.14 of the ramp) 0.36·w inside the planted stop: each stoppage is
+    // edge into a ramp from 0 to 20 mm/s across w, which crosses the threshold (0.2 × the mean of
+    // 14 mm/s = 2.8 mm/s, 0.14 of the ramp) 0.36·w inside the planted stop: each stoppage is
     // 0.2 − 0.72·w = 0.1794 s long, 0.269 of the window in all.
     let f = b["stopped_fraction"].as_f64().unwrap();
     assert!((f - 0.269).abs() < 0.005, "{f}");
@@ -165,6 +170,40 @@ fn noise_is_stable_and_repeated_stoppages_are_not() {
         analysis(&dir)["thresholds"]["min_stoppages"].as_f64(),
         Some(4.0)
     );
+}
+
+/// A burden that stands nearly still has no descent to stop: at 0.2 mm/s its mean descent
+/// carries it 0.28 mm over the 2 s window, 0.047 of the 6 mm particles, under `min_travel` = 1,
+/// so the planted stoppages are not judged; with `min_travel=0` they are.
+#[test]
+fn a_burden_standing_still_has_no_stoppages_to_judge() {
+    let dir = scratch("analyze-still");
+    descending_run(&dir, 20.0, 150.0, &[1.3, 1.9, 2.5], 0.2e-3);
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: stable"),
+        "{stdout}"
+    );
+    let a = analysis(&dir);
+    assert!(a["burden"].is_null(), "{}", a["burden"]);
+    let reason = a["reasons"][1].as_str().unwrap();
+    assert!(reason.contains("stands nearly still"), "{reason}");
+    assert!(reason.contains("0.05 particle diameters"), "{reason}");
+    let out = raceway(&[
+        "analyze",
+        dir.to_str().unwrap(),
+        "--threshold",
+        "min_travel=0",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: unstable"),
+        "{stdout}"
+    );
+    assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(3));
 }
 
 /// Without a summary the quantities that need the scenario are null and the window is the
