@@ -2,6 +2,7 @@
 
 use crate::analyze::{analyze, write_json_atomic, Analysis, Options, Traces};
 use crate::error::AnalysisError;
+use crate::plots::Figure;
 use crate::{particles, plots, report};
 use std::path::Path;
 
@@ -27,8 +28,30 @@ pub fn write_outputs(
         .pictures
         .clone()
         .unwrap_or_else(|| default_picture_times(a.window));
-    figures.extend(particles::pictures(dir, &plots_dir, a, &times)?);
+    let pictures = particles::pictures(dir, &plots_dir, a, &times)?;
+    remove_other_pictures(&plots_dir, &pictures)?;
+    figures.extend(pictures);
     report::write_run(&dir.join("report.html"), a, &figures)
+}
+
+/// Removes the particle pictures an earlier analysis left in `plots_dir` at other times, so that
+/// the folder shows this analysis alone.
+fn remove_other_pictures(plots_dir: &Path, keep: &[Figure]) -> Result<(), AnalysisError> {
+    let entries = std::fs::read_dir(plots_dir).map_err(|e| AnalysisError::write(plots_dir, e))?;
+    for entry in entries {
+        let path = entry
+            .map_err(|e| AnalysisError::write(plots_dir, e))?
+            .path();
+        let (Some(stem), Some(ext)) = (path.file_stem(), path.extension()) else {
+            continue;
+        };
+        let stem = stem.to_string_lossy();
+        let ours = stem.starts_with("particles-t") && (ext == "png" || ext == "svg");
+        if ours && !keep.iter().any(|f| f.name == stem) {
+            std::fs::remove_file(&path).map_err(|e| AnalysisError::write(&path, e))?;
+        }
+    }
+    Ok(())
 }
 
 /// Four times spread across the window: the middles of its four quarters.

@@ -106,3 +106,30 @@ fn file_names_differ() {
         ["particles-t10.000000ms-0", "particles-t10.000000ms-1"]
     );
 }
+
+/// A second analysis at other times leaves only its own pictures in `plots/`, and the other
+/// plots in place.
+#[test]
+fn a_new_analysis_removes_the_pictures_of_an_earlier_one() {
+    let dir = synthetic_run("particles-again");
+    write_snapshots(&dir);
+    let listing = || {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("particles-t"))
+            .collect();
+        names.sort();
+        names
+    };
+    for (times, want) in [(0.0, "particles-t0ms"), (0.06, "particles-t60ms")] {
+        let opts = Options {
+            pictures: Some(vec![times]),
+            ..Options::default()
+        };
+        let (a, t) = analyze(&dir, &opts).unwrap();
+        crate::outputs::write_outputs(&dir, &a, &t, &opts).unwrap();
+        assert_eq!(listing(), [format!("{want}.png"), format!("{want}.svg")]);
+    }
+    assert!(dir.join("plots/pressure-kinetic.png").exists());
+}
