@@ -315,8 +315,10 @@ fn schedule(a: &Analysis) -> String {
 
 fn burden(a: &Analysis) -> String {
     let Some(b) = &a.burden else {
-        return "<div><h3>Burden</h3><p>The burden does not descend on average (or the series \
-                has no burden descent): no stoppages to count.</p></div>\n"
+        return "<div><h3>Burden</h3><p>The burden does not descend on average, or its mean \
+                descent carries it less than <code>min_travel</code> particle diameters over the \
+                window (the reasons above say how far), or the series has no burden descent: no \
+                stoppages to count.</p></div>\n"
             .into();
     };
     let episodes = if b.episodes.is_empty() {
