@@ -75,6 +75,20 @@ fn descending_run(dir: &Path, slow: f64, fast: f64, stops: &[f64], speed: f64) {
     fs::write(dir.join("summary.json"), summary).unwrap();
 }
 
+/// Runs `raceway analyze DIR ARGS...` and checks that its last line is `verdict: WANT`.
+fn assert_verdict(dir: &Path, args: &[&str], want: &str) {
+    let mut all = vec!["analyze", dir.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let out = raceway(&all);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let want = format!("verdict: {want}");
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some(want.as_str()),
+        "{stdout}"
+    );
+}
+
 fn analysis(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(dir.join("analysis.json")).unwrap()).unwrap()
 }
@@ -127,24 +141,12 @@ fn long_term_swing_is_unstable() {
 fn noise_is_stable_and_repeated_stoppages_are_not() {
     let dir = scratch("analyze-stable");
     synthetic_run(&dir, 20.0, 150.0, &[]);
-    let out = raceway(&["analyze", dir.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        stdout.trim().lines().last(),
-        Some("verdict: stable"),
-        "{stdout}"
-    );
+    assert_verdict(&dir, &[], "stable");
     assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(0));
 
     let dir = scratch("analyze-stoppages");
     synthetic_run(&dir, 20.0, 150.0, &[1.3, 1.9, 2.5]);
-    let out = raceway(&["analyze", dir.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        stdout.trim().lines().last(),
-        Some("verdict: unstable"),
-        "{stdout}"
-    );
+    assert_verdict(&dir, &[], "unstable");
     let b = &analysis(&dir)["burden"];
     assert_eq!(b["stoppages"].as_u64(), Some(3), "{b}");
     // Planted: 3 × 0.2 s of 2 s. The moving mean over w = 0.25/8.754 Hz = 28.6 ms turns each
@@ -154,18 +156,7 @@ fn noise_is_stable_and_repeated_stoppages_are_not() {
     let f = b["stopped_fraction"].as_f64().unwrap();
     assert!((f - 0.269).abs() < 0.005, "{f}");
     // A threshold from the command line changes the verdict and is recorded.
-    let out = raceway(&[
-        "analyze",
-        dir.to_str().unwrap(),
-        "--threshold",
-        "min_stoppages=4",
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        stdout.trim().lines().last(),
-        Some("verdict: stable"),
-        "{stdout}"
-    );
+    assert_verdict(&dir, &["--threshold", "min_stoppages=4"], "stable");
     assert_eq!(
         analysis(&dir)["thresholds"]["min_stoppages"].as_f64(),
         Some(4.0)
@@ -179,30 +170,13 @@ fn noise_is_stable_and_repeated_stoppages_are_not() {
 fn a_burden_standing_still_has_no_stoppages_to_judge() {
     let dir = scratch("analyze-still");
     descending_run(&dir, 20.0, 150.0, &[1.3, 1.9, 2.5], 0.2e-3);
-    let out = raceway(&["analyze", dir.to_str().unwrap()]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        stdout.trim().lines().last(),
-        Some("verdict: stable"),
-        "{stdout}"
-    );
+    assert_verdict(&dir, &[], "stable");
     let a = analysis(&dir);
     assert!(a["burden"].is_null(), "{}", a["burden"]);
     let reason = a["reasons"][1].as_str().unwrap();
     assert!(reason.contains("stands nearly still"), "{reason}");
     assert!(reason.contains("0.05 particle diameters"), "{reason}");
-    let out = raceway(&[
-        "analyze",
-        dir.to_str().unwrap(),
-        "--threshold",
-        "min_travel=0",
-    ]);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        stdout.trim().lines().last(),
-        Some("verdict: unstable"),
-        "{stdout}"
-    );
+    assert_verdict(&dir, &["--threshold", "min_travel=0"], "unstable");
     assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(3));
 }
 
