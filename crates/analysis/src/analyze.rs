@@ -123,7 +123,14 @@ pub struct Analysis {
     pub kinetic_energy: SignalStats,
     /// Of the long-term parts of pressure and kinetic energy, -1..1.
     pub pressure_kinetic_correlation: Option<f64>,
+    /// The burden's stoppages; `null` when it does not descend, or too little to judge them.
     pub burden: Option<Burden>,
+    /// Mean downward velocity of the burden above the roof over the window, m/s, judged or not;
+    /// `null` without a `burden_descent` column.
+    pub burden_mean_descent: Option<f64>,
+    /// How many particle diameters that descent carries the burden over the window; `null`
+    /// without a tuyere.
+    pub burden_travel: Option<f64>,
     pub raceway: Option<Raceway>,
     /// η = E_loss/E_b^in over the window (eq. 17); `null` without a summary or a blast.
     pub efficiency: Option<f64>,
@@ -197,10 +204,11 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let raceway = raceway_stats(&on_base, tuyere.as_ref());
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
-    let (burden, smoothed, travel) = match &descent {
-        Some(d) => burden_stats(d, &frame, &opts.thresholds, diameter),
-        None => (None, None, None),
-    };
+    let motion = descent
+        .as_ref()
+        .map(|d| burden_stats(d, &frame, &opts.thresholds, diameter));
+    let burden = motion.as_ref().and_then(|m| m.judged.clone());
+    let travel = motion.as_ref().and_then(|m| m.travel);
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
     let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
     let efficiency = energy
@@ -245,6 +253,8 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         kinetic_energy: stats(&kinetic, &frame),
         pressure_kinetic_correlation: correlation,
         burden,
+        burden_mean_descent: motion.as_ref().and_then(|m| m.mean),
+        burden_travel: travel,
         raceway,
         efficiency,
         energy,
@@ -269,7 +279,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
                 .map(|e| [e[0] + frame.t0, e[1] + frame.t0])
                 .collect()
         }),
-        descent: descent.zip(smoothed),
+        descent: descent.zip(motion.and_then(|m| m.smoothed)),
         blast_path,
     };
     Ok((analysis, traces))
@@ -571,18 +581,34 @@ fn raceway_stats(
     })
 }
 
-/// The burden's statistics, its smoothed descent, and how many particle `diameter`s its mean
-/// descent carries it over the window; no statistics when it does not descend, or descends
-/// less than `min_travel` diameters.
+/// The burden's motion over the window: its mean descent, smoothed descent and travel, and its
+/// stoppages when they can be judged.
+struct BurdenMotion {
+    /// `None` when the descent has no finite sample.
+    mean: Option<f64>,
+    smoothed: Option<Vec<f64>>,
+    /// Particle diameters the mean descent carries the burden over the window.
+    travel: Option<f64>,
+    /// `None` when the burden does not descend, or less than `min_travel` diameters.
+    judged: Option<Burden>,
+}
+
+/// The burden's statistics from its `descent`, with stoppages judged only when the mean descent
+/// carries it at least `min_travel` particle `diameter`s over the window.
 fn burden_stats(
     descent: &[f64],
     f: &Frame,
     th: &Thresholds,
     diameter: Option<f64>,
-) -> (Option<Burden>, Option<Vec<f64>>, Option<f64>) {
+) -> BurdenMotion {
     let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
     if finite.is_empty() {
-        return (None, None, None);
+        return BurdenMotion {
+            mean: None,
+            smoothed: None,
+            travel: None,
+            judged: None,
+        };
     }
     let (mean, _) = mean_std(&finite);
     let period = 1.0 / f.cutoff;
@@ -591,28 +617,32 @@ fn burden_stats(
     let travel = diameter
         .filter(|&d| d > 0.0)
         .map(|d| mean * f.n as f64 * f.dt / d);
-    if mean <= 0.0 || travel.is_some_and(|t| t < th.min_travel) {
-        return (None, Some(smoothed), travel);
+    let judged = (mean > 0.0 && !travel.is_some_and(|t| t < th.min_travel)).then(|| {
+        let min_duration = th.stop_duration * period;
+        let s: Stoppages = stoppages(
+            descent,
+            f.dt,
+            mean,
+            th.stop_fraction,
+            min_duration,
+            smoothing,
+        );
+        Burden {
+            mean_descent: mean,
+            stoppages: s.count,
+            stopped_fraction: s.stopped_fraction,
+            episodes: s.episodes,
+            threshold: s.threshold,
+            min_duration,
+            smoothing,
+        }
+    });
+    BurdenMotion {
+        mean: Some(mean),
+        smoothed: Some(smoothed),
+        travel,
+        judged,
     }
-    let min_duration = th.stop_duration * period;
-    let s: Stoppages = stoppages(
-        descent,
-        f.dt,
-        mean,
-        th.stop_fraction,
-        min_duration,
-        smoothing,
-    );
-    let burden = Burden {
-        mean_descent: mean,
-        stoppages: s.count,
-        stopped_fraction: s.stopped_fraction,
-        episodes: s.episodes,
-        threshold: s.threshold,
-        min_duration,
-        smoothing,
-    };
-    (Some(burden), Some(smoothed), travel)
 }
 
 /// Writes `value` as pretty JSON to `path` through a temporary file, so that a failed write

@@ -315,11 +315,24 @@ fn schedule(a: &Analysis) -> String {
 
 fn burden(a: &Analysis) -> String {
     let Some(b) = &a.burden else {
-        return "<div><h3>Burden</h3><p>The burden does not descend on average, or its mean \
-                descent carries it less than <code>min_travel</code> particle diameters over the \
-                window (the reasons above say how far), or the series has no burden descent: no \
-                stoppages to count.</p></div>\n"
-            .into();
+        let Some(mean) = a.burden_mean_descent else {
+            return "<div><h3>Burden</h3><p>The series has no burden descent.</p></div>\n".into();
+        };
+        let rows = [
+            ("Mean descent (mm/s)", num(1e3 * mean)),
+            (
+                "Travel over the window (particle diameters)",
+                a.burden_travel.map_or(NONE.to_owned(), num),
+            ),
+            ("Stoppages", "not judged".to_owned()),
+        ];
+        return format!(
+            "<div>\n<h3>Burden</h3>\n{}<p>The burden does not descend on average, or its mean \
+             descent carries it less than <code>min_travel</code> = {} particle diameters over \
+             the window: no stoppages to count.</p></div>\n",
+            pairs(&rows),
+            num(a.thresholds.min_travel)
+        );
     };
     let episodes = if b.episodes.is_empty() {
         NONE.to_owned()
@@ -485,6 +498,8 @@ mod tests {
         a.probe = None;
         a.raceway = None;
         a.burden = None;
+        a.burden_mean_descent = None;
+        a.burden_travel = None;
         a.tuyere = None;
         a.efficiency = None;
         a.energy = None;
@@ -494,6 +509,7 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.contains("No tuyere"));
         assert!(text.contains("no raceway columns"));
+        assert!(text.contains("no burden descent"));
         assert!(text.contains(&format!("<b>{NONE}</b>")));
         assert!(!text.contains("<img"));
     }

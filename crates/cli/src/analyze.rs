@@ -126,15 +126,23 @@ fn print_summary(a: &Analysis) {
             ),
         );
     }
-    if let Some(b) = &a.burden {
+    if let Some(mean) = a.burden_mean_descent {
+        let travel = a
+            .burden_travel
+            .map_or(String::new(), |t| format!(" ({t:.2} particle diameters)"));
+        let stops = a.burden.as_ref().map_or_else(
+            || "stoppages not judged".to_owned(),
+            |b| {
+                format!(
+                    "{} stoppages, stopped {:.0}% of the time",
+                    b.stoppages,
+                    100.0 * b.stopped_fraction
+                )
+            },
+        );
         line(
             "burden",
-            format!(
-                "descent {:.2} mm/s, {} stoppages, stopped {:.0}% of the time",
-                1e3 * b.mean_descent,
-                b.stoppages,
-                100.0 * b.stopped_fraction
-            ),
+            format!("descent {:.2} mm/s{travel}, {stops}", 1e3 * mean),
         );
     }
     if let Some(eta) = a.efficiency {

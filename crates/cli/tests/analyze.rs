@@ -176,6 +176,19 @@ fn a_burden_standing_still_has_no_stoppages_to_judge() {
     let reason = a["reasons"][1].as_str().unwrap();
     assert!(reason.contains("stands nearly still"), "{reason}");
     assert!(reason.contains("0.05 particle diameters"), "{reason}");
+    // The descent is still reported: 0.28 mm over 2 s, and 0.047 diameters of 6 mm.
+    let mean = a["burden_mean_descent"].as_f64().unwrap();
+    assert!((mean - 0.14e-3).abs() < 0.01e-3, "{mean}");
+    let travel = a["burden_travel"].as_f64().unwrap();
+    assert!((travel - mean * 2.0 / 0.006).abs() < 1e-3, "{travel}");
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("descent 0.14 mm/s (0.05 particle diameters), stoppages not judged"),
+        "{stdout}"
+    );
+    let report = fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.contains("<td>not judged</td>"), "{report}");
     assert_verdict(&dir, &["--threshold", "min_travel=0"], "unstable");
     assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(3));
 }
