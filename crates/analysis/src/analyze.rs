@@ -6,6 +6,7 @@ use crate::error::AnalysisError;
 use crate::hysteresis::{hysteresis, Hysteresis};
 use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
 use crate::series::{resample, Series};
+use crate::settling::still_developing;
 use crate::signal::{
     autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
     Spectrum,
@@ -228,6 +229,10 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
     let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
     let mut caveats = caveats(&on_base);
+    caveats.extend(
+        on_base("raceway_depth")
+            .and_then(|d| still_developing(&d, frame.t0, frame.dt, opts.thresholds.settle_change)),
+    );
     caveats.extend(probes_disagree(&probes, probe.as_deref()));
     let correlation = pressure.as_ref().map(|p| {
         correlation(

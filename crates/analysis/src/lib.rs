@@ -15,6 +15,7 @@ pub mod plots;
 pub mod report;
 pub mod scale;
 pub mod series;
+mod settling;
 pub mod signal;
 pub mod study;
 pub mod verdict;

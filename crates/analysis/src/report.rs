@@ -412,8 +412,11 @@ mod tests {
         for r in &a.reasons {
             assert!(text.contains(&escape(r)), "{r}");
         }
-        // A run at one blast has nothing the verdict leaves out.
-        assert!(a.caveats.is_empty(), "{:?}", a.caveats);
+        // A run at one blast: the one caveat is its cavity's slow swing (1 Hz, a window of
+        // 1.4 periods), which the window cannot tell from a trend.
+        assert_eq!(a.caveats.len(), 1, "{:?}", a.caveats);
+        assert!(a.caveats[0].contains("it shallows from a mean depth of 53.6 mm"));
+        assert!(text.contains(&escape(&a.caveats[0])));
         // The scenario's name is escaped, never raw markup.
         assert!(text.contains("synthetic &lt;slot&gt; &amp; co"));
         assert!(!text.contains("<slot>"));

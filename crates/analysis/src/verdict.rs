@@ -37,6 +37,10 @@ pub struct Thresholds {
     /// Stoppages are judged only when the mean descent carries the burden at least this many
     /// particle diameters over the window: a burden that stands still has no descent to stop.
     pub min_travel: f64,
+    /// Not part of the verdict: the raceway counts as still developing, and the analysis says
+    /// so among its caveats, when its mean depth over the window's last third differs from that
+    /// over its first third by more than this fraction of the window's mean depth.
+    pub settle_change: f64,
 }
 
 impl Default for Thresholds {
@@ -52,6 +56,7 @@ impl Default for Thresholds {
             min_stoppages: 2.0,
             min_stopped_fraction: 0.05,
             min_travel: 1.0,
+            settle_change: 0.1,
         }
     }
 }
@@ -64,7 +69,7 @@ impl Thresholds {
     }
 
     /// The names, as `--threshold` takes them, in table order.
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "open_fraction",
         "min_depth",
         "long_term_share",
@@ -75,6 +80,7 @@ impl Thresholds {
         "min_stoppages",
         "min_stopped_fraction",
         "min_travel",
+        "settle_change",
     ];
 
     fn slot(&mut self, name: &str) -> Option<&mut f64> {
@@ -89,6 +95,7 @@ impl Thresholds {
             "min_stoppages" => &mut self.min_stoppages,
             "min_stopped_fraction" => &mut self.min_stopped_fraction,
             "min_travel" => &mut self.min_travel,
+            "settle_change" => &mut self.settle_change,
             _ => return None,
         })
     }

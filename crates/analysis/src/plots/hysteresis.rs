@@ -155,8 +155,10 @@ mod tests {
         crate::report::write_run(&report, &a, &figures).unwrap();
         let html = std::fs::read_to_string(report).unwrap();
         assert!(html.contains("Blast schedule") && html.contains("Down − up (mm)"));
-        // The window spans all three holds: the verdict is of no one blast, and says so.
-        assert_eq!(a.caveats.len(), 1, "{:?}", a.caveats);
+        // The window spans all three holds: the verdict is of no one blast, and says so; the
+        // cavity deepens with the blast, so it has not settled either.
+        assert_eq!(a.caveats.len(), 2, "{:?}", a.caveats);
+        assert!(a.caveats[1].contains("deepens from a mean depth of 20.0 mm"));
         assert!(
             a.caveats[0].contains("from 1.0000e-3 to 2.0000e-3 Nm³/s"),
             "{}",
