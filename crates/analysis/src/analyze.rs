@@ -6,7 +6,7 @@ use crate::error::AnalysisError;
 use crate::hysteresis::{hysteresis, Hysteresis};
 use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
 use crate::series::{resample, Series};
-use crate::settling::still_developing;
+use crate::settling::{depth_change, still_developing};
 use crate::signal::{
     autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
     Spectrum,
@@ -133,6 +133,9 @@ pub struct Analysis {
     /// without a tuyere.
     pub burden_travel: Option<f64>,
     pub raceway: Option<Raceway>,
+    /// The change of the mean depth from the window's first third to its last, over its mean
+    /// (`settle_change` bounds it for a settled raceway); `null` without a cavity.
+    pub depth_change: Option<f64>,
     /// η = E_loss/E_b^in over the window (eq. 17); `null` without a summary or a blast.
     pub efficiency: Option<f64>,
     pub energy: Option<Energy>,
@@ -261,6 +264,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         burden_mean_descent: motion.as_ref().and_then(|m| m.mean),
         burden_travel: travel,
         raceway,
+        depth_change: on_base("raceway_depth").and_then(|d| depth_change(&d)),
         efficiency,
         energy,
         run_efficiency: info.as_ref().and_then(|i| i.efficiency),

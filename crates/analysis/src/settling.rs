@@ -1,5 +1,18 @@
 //! Whether the raceway has settled over the analysis window: a caveat, not part of the verdict.
 
+/// The change of the raceway's mean depth from the window's first third to its last, as a
+/// fraction of its mean over the window; `None` without a cavity or with fewer than three
+/// samples.
+pub(crate) fn depth_change(depth: &[f64]) -> Option<f64> {
+    let third = depth.len() / 3;
+    let mean = |d: &[f64]| d.iter().sum::<f64>() / d.len() as f64;
+    let all = mean(depth);
+    if third == 0 || all.is_nan() || all <= 0.0 {
+        return None;
+    }
+    Some((mean(&depth[depth.len() - third..]) - mean(&depth[..third])) / all)
+}
+
 /// A caveat when the mean of `depth` (sampled every `dt` from `t0`) over the window's last third
 /// differs from that over its first third by more than `settle_change` of its mean over the
 /// window. The statistics are then of a cavity still growing or shrinking, and the pressure's
@@ -10,20 +23,10 @@ pub(crate) fn still_developing(
     dt: f64,
     settle_change: f64,
 ) -> Option<String> {
+    let change = depth_change(depth).filter(|c| c.abs() > settle_change)?;
     let third = depth.len() / 3;
-    if third == 0 {
-        return None;
-    }
     let mean = |d: &[f64]| d.iter().sum::<f64>() / d.len() as f64;
-    let (all, first, last) = (
-        mean(depth),
-        mean(&depth[..third]),
-        mean(&depth[depth.len() - third..]),
-    );
-    if all <= 0.0 || ((last - first) / all).abs() <= settle_change {
-        return None;
-    }
-    let change = (last - first) / all;
+    let (first, last) = (mean(&depth[..third]), mean(&depth[depth.len() - third..]));
     let word = if change > 0.0 { "deepens" } else { "shallows" };
     let t_last = t0 + (depth.len() - third) as f64 * dt;
     Some(format!(
@@ -70,6 +73,12 @@ mod tests {
         assert_eq!(still_developing(&ramp(0.095, 0.105), 0.0, 0.01, 0.1), None);
         assert!(still_developing(&ramp(0.095, 0.105), 0.0, 0.01, 0.05).is_some());
         assert_eq!(still_developing(&[0.1; 300], 0.0, 0.01, 0.0), None);
+        assert_eq!(depth_change(&[0.1; 300]), Some(0.0));
+        let drift = depth_change(&ramp(0.095, 0.105)).unwrap();
+        assert!(
+            (drift - 0.01 * 200.0 / 299.0 / 0.1).abs() < 1e-12,
+            "{drift}"
+        );
     }
 
     /// No cavity at all, or too few samples for thirds, says nothing.
@@ -77,5 +86,6 @@ mod tests {
     fn no_cavity_or_too_short_says_nothing() {
         assert_eq!(still_developing(&[0.0; 300], 0.0, 0.01, 0.1), None);
         assert_eq!(still_developing(&[0.05, 0.1], 0.0, 0.01, 0.1), None);
+        assert_eq!(depth_change(&[0.0; 300]), None);
     }
 }

@@ -32,6 +32,9 @@ pub struct CaseResult {
     pub blast_energy: Option<f64>,
     pub blast_power: Option<f64>,
     pub depth_mean: Option<f64>,
+    /// The mean depth's change over the window (first third to last, over the mean): a case
+    /// beyond `settle_change` has not settled.
+    pub depth_change: Option<f64>,
 }
 
 impl CaseResult {
@@ -45,6 +48,7 @@ impl CaseResult {
             blast_energy: a.energy.as_ref().map(|e| e.blast_energy),
             blast_power: a.energy.as_ref().map(|e| e.blast_energy / length),
             depth_mean: a.raceway.as_ref().map(|r| r.depth_mean),
+            depth_change: a.depth_change,
         }
     }
 }
@@ -64,7 +68,7 @@ pub struct Case {
 }
 
 /// The columns of `sweep.csv` after `case` and the axis keys.
-pub const RESULT_COLUMNS: [&str; 8] = [
+pub const RESULT_COLUMNS: [&str; 9] = [
     "status",
     "verdict",
     "long_term_share",
@@ -73,6 +77,7 @@ pub const RESULT_COLUMNS: [&str; 8] = [
     "blast_energy",
     "depth_mean",
     "blast_power",
+    "depth_change",
 ];
 
 /// The text of `sweep.csv`: `case`, one column per axis key, then [`RESULT_COLUMNS`]; empty
@@ -97,7 +102,7 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
         let r = c.result.as_ref();
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{}",
             c.status,
             r.map_or(String::new(), |r| r.verdict.to_string()),
             num(r.and_then(|r| r.long_term_share)),
@@ -106,6 +111,7 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
             num(r.and_then(|r| r.blast_energy)),
             num(r.and_then(|r| r.depth_mean)),
             num(r.and_then(|r| r.blast_power)),
+            num(r.and_then(|r| r.depth_change)),
         );
     }
     out
@@ -130,6 +136,7 @@ mod tests {
             blast_energy: Some(2.0 * power),
             blast_power: Some(power),
             depth_mean: Some(0.05),
+            depth_change: Some(0.02),
         }
     }
 
@@ -230,6 +237,7 @@ mod tests {
                     blast_energy: Some(12.0),
                     blast_power: Some(6.0),
                     depth_mean: Some(0.1),
+                    depth_change: Some(0.12),
                 }),
                 error: None,
             },
@@ -246,12 +254,13 @@ mod tests {
         assert_eq!(
             lines[0],
             "case,gas.inlet.0.diameter,status,verdict,long_term_share,\
-             pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power"
+             pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power,\
+             depth_change"
         );
         assert_eq!(
             lines[1],
-            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6"
+            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12"
         );
-        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,");
+        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,");
     }
 }
