@@ -359,14 +359,20 @@ fn check_command(path: &Path, sets: &[String], estimate: bool) -> ExitCode {
 /// time at that rate.
 fn print_wall_estimate(prepared: Prepared) {
     let threads = rayon::current_num_threads();
+    let coupled = prepared.model.coupling.is_some();
     match estimate_wall_time(prepared, std::time::Duration::from_secs(3)) {
         Ok(w) => println!(
             "wall time       about {} on {threads} threads ({:.3e} s per step over {} \
-             timed steps after a warm-up; a loose fill or a gas before its blast runs faster \
+             timed steps{} after a warm-up; a loose fill or a gas before its blast runs faster \
              than the packed, blown bed, so read it as a lower bound then)",
             human_duration(w.total_seconds),
             w.seconds_per_step,
-            w.steps_timed
+            w.steps_timed,
+            match (coupled, w.gas_steps_timed) {
+                (false, _) => String::new(),
+                (true, 0) => " with no gas step among them, so without the gas's cost".to_owned(),
+                (true, g) => format!(" with {g} gas steps"),
+            }
         ),
         Err(e) => println!("wall time       not estimated: the first steps failed: {e}"),
     }

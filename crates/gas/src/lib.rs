@@ -156,7 +156,8 @@
 //!
 //! [`GasSolver::max_stable_dt`] returns C / max_c Σ_a s_a,c/Δx_a, s_a,c being the larger |u_a|
 //! of cell c's two a-faces (inlet and tuyere faces taken at full blast), with C = min(courant, α)
-//! (default 0.9). That is the donor-cell stability bound Σ_a |u_a|Δt/Δx_a ≤ 1 cell by cell
+//! (default 0.9); [`GasSolver::max_stable_dt_until`] leaves out the inlets still off at the end
+//! of the steps. That is the donor-cell stability bound Σ_a |u_a|Δt/Δx_a ≤ 1 cell by cell
 //! (Hirt et al. state |u|Δt/Δx < α per axis). Drag is semi-implicit and adds no limit. The caller
 //! picks the step.
 //!

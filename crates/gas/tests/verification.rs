@@ -589,6 +589,53 @@ fn courant_limit_sums_the_axes_of_each_cell() {
     assert_eq!(still.unwrap().max_stable_dt(&eps), f64::INFINITY);
 }
 
+/// An inlet that is still off by the end of the steps does not count in their Courant limit,
+/// and counts at full flow from its start on. The field of the test above with an inlet of
+/// 8 m/s superficial on z− from t = 1 s: in cell (0, 0, 0), ε = 0.5, the inlet face carries
+/// 8/0.5 = 16 m/s against the face's own 2, so Σ s/Δx = 3/0.1 + 16/0.4 = 70 with it, and
+/// 3/0.1 + 2/0.4 = 35 without (cell (1, 0, 0) gives 3/0.1 + 8/0.4 = 50 with it).
+#[test]
+fn an_inlet_not_yet_on_does_not_limit_the_gas_step() {
+    let grid = Grid::new([2, 1, 2], [0.0; 3], [0.2, 0.2, 0.8]).unwrap();
+    let bcs = BoundaryConditions::walls()
+        .with_face(
+            BoxFace::ZMin,
+            FaceBc::Inlet {
+                velocity: 8.0,
+                ramp: Ramp::linear(1.0, 1.0),
+            },
+        )
+        .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
+    let mut vel = FaceFields::zeros(&grid);
+    vel.x.set(1, 0, 0, -3.0);
+    vel.z.set(0, 0, 1, 2.0);
+    let eps = CellField::from_fn(&grid, |i, _, k| if i + k == 0 { 0.5 } else { 1.0 });
+    let mut s = GasSolver::with_params(grid.clone(), AIR, bcs, SolaParams::default()).unwrap();
+    s.set_state(&CellField::zeros(&grid), &vel).unwrap();
+    assert_eq!(s.first_inflow(), Some(1.0));
+    let c = 0.9;
+    for (until, want) in [(0.5, c / 35.0), (1.0, c / 35.0), (1.0 + 1e-9, c / 70.0)] {
+        let dt = s.max_stable_dt_until(&eps, until);
+        assert!(
+            rel(dt, want) < 1e-14,
+            "until {until}: dt = {dt}, want {want}"
+        );
+    }
+    assert!(rel(s.max_stable_dt(&eps), c / 70.0) < 1e-14);
+    // A gas at rest before its blast: no limit at all.
+    let quiet = BoundaryConditions::walls()
+        .with_face(
+            BoxFace::ZMin,
+            FaceBc::Inlet {
+                velocity: 8.0,
+                ramp: Ramp::linear(1.0, 1.0),
+            },
+        )
+        .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
+    let s = GasSolver::with_params(grid.clone(), AIR, quiet, SolaParams::default()).unwrap();
+    assert_eq!(s.max_stable_dt_until(&eps, 0.5), f64::INFINITY);
+}
+
 /// The laboratory jet (an 8 mm tuyere blowing 1.33e-2 Nm³/s into a 0.5 × 0.05 × 0.9 m slot of
 /// 10 mm cells) through a frozen bed of ε = 0.4 with an open cavity in front of the tuyere,
 /// Ergun/Wen–Yu drag at D_p = 3 mm, until the flow has settled (0.02 to 0.035 s).

@@ -437,7 +437,10 @@ impl Coupling {
             if self.cycle.block > 0 {
                 self.step_gas(system, self.cycle.block as f64 * dt)?;
             }
-            let limit = self.gas.max_stable_dt(&self.eps_old);
+            // The longest sub-cycle that could start now: an inlet still off at its end counts
+            // for nothing, so the gas before the blast steps at its own pace.
+            let horizon = system.time() + MAX_SUBCYCLE as f64 * dt;
+            let limit = self.gas.max_stable_dt_until(&self.eps_old, horizon);
             self.cycle.block = if limit.is_finite() {
                 ((self.params.substeps as f64 * limit / dt).floor() as usize).clamp(1, MAX_SUBCYCLE)
             } else {
@@ -496,7 +499,7 @@ impl Coupling {
         let mut m = self.params.substeps.max(1);
         if self.cycle.block == 1 {
             // The gas may need a shorter step than one DEM step: as many as its limit asks.
-            let limit = self.gas.max_stable_dt(&self.eps_old);
+            let limit = self.gas.max_stable_dt_until(&self.eps_old, t + dt_c);
             let needed = (dt_c / limit).ceil();
             if needed > MAX_SUBCYCLE as f64 {
                 return Err(GasFailure {

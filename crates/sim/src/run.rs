@@ -481,6 +481,8 @@ pub struct WallEstimate {
     /// Steps timed, and their mean wall time, s.
     pub steps_timed: u64,
     pub seconds_per_step: f64,
+    /// Gas steps among the timed steps; 0 with a gas means its cost is not in the figure.
+    pub gas_steps_timed: u64,
     /// The whole run at that rate, s.
     pub total_seconds: f64,
 }
@@ -490,41 +492,42 @@ pub struct WallEstimate {
 /// first pressure solve from rest and the thread pool's start cost far more than a step of the
 /// run. Then the steps are timed until three more gas steps have been taken (a gas step falls
 /// every few to a hundred DEM steps, and it must be in the mix) or `budget` has passed. The
-/// steps timed stand for the whole run: a loose fill is cheaper than the bed it packs into, and
-/// a gas before its blast takes fewer steps than a blown one, so for such a scenario this is a
-/// lower bound.
+/// warm-up has a third of `budget` and the timing the rest, at least one step: a quiet gas
+/// before its blast may step only every hundred DEM steps, more than a slow machine takes in
+/// the whole budget. The steps timed stand for the whole run: a loose fill is cheaper than the
+/// bed it packs into, and a gas before its blast takes fewer steps than a blown one, so for
+/// such a scenario this is a lower bound.
 pub fn estimate_wall_time(prepared: Prepared, budget: Duration) -> Result<WallEstimate, RunError> {
     let Prepared {
         mut model, derived, ..
     } = prepared;
     let dt = derived.dt;
     let remaining = derived.steps.saturating_sub(model.system.steps());
-    let started = Instant::now();
+    let gas_steps = |m: &Model| m.coupling.as_ref().map(|c| c.gas_steps().0);
     let mut taken = 0;
-    let mut until = |gas_steps: u64, at_least: u64, taken: &mut u64| -> Result<(), RunError> {
-        let gas0 = model.coupling.as_ref().map_or(0, |c| c.gas_steps().0);
-        let mut n = 0;
-        while *taken < remaining && started.elapsed() < budget {
-            let gas = model
-                .coupling
-                .as_ref()
-                .map_or(gas_steps, |c| c.gas_steps().0 - gas0);
-            if n >= at_least && gas >= gas_steps {
+    // Steps until `gas` more gas steps (any, without a gas) and at least `at_least` DEM steps,
+    // or until `within` has passed, but at least `min` steps.
+    let mut until = |gas: u64, at_least: u64, within: Duration, min: u64| {
+        let (started, gas0, mut n) = (Instant::now(), gas_steps(&model), 0u64);
+        while taken < remaining {
+            let done_gas = gas_steps(&model).zip(gas0).map_or(gas, |(g, g0)| g - g0);
+            let enough = n >= at_least && done_gas >= gas;
+            if n >= min && (enough || started.elapsed() >= within) {
                 break;
             }
             model.step(dt)?;
-            (*taken, n) = (*taken + 1, n + 1);
+            (taken, n) = (taken + 1, n + 1);
         }
-        Ok(())
+        let gas_taken = gas_steps(&model).zip(gas0).map_or(0, |(g, g0)| g - g0);
+        Ok::<_, RunError>((n, gas_taken, started.elapsed()))
     };
-    until(1, 20, &mut taken)?;
-    let (warm, timing) = (taken, Instant::now());
-    until(3, 20, &mut taken)?;
-    let timed = taken - warm;
-    let per_step = timing.elapsed().as_secs_f64() / timed.max(1) as f64;
+    until(1, 20, budget / 3, 0)?;
+    let (timed, gas_timed, elapsed) = until(3, 20, budget - budget / 3, 1)?;
+    let per_step = elapsed.as_secs_f64() / timed.max(1) as f64;
     Ok(WallEstimate {
         steps_timed: timed,
         seconds_per_step: per_step,
+        gas_steps_timed: gas_timed,
         total_seconds: per_step * remaining as f64,
     })
 }

@@ -617,3 +617,27 @@ fn a_gas_faster_than_the_dem_step_takes_more_gas_steps() {
         "{failure}"
     );
 }
+
+/// Before its blast the gas steps at the pace of its own motion: an inlet of 20 m/s that starts
+/// at 1 s does not shorten the sub-cycles of the first 400 DEM steps (2.4e-5 s each), which run
+/// to the longest, 100 DEM steps, since the settling column barely moves the gas. Blowing from
+/// the start, the same inlet limits them to C·Δz/(u/ε) ≈ 0.9 × 0.01/(20/0.45) = 2.0e-4 s, about
+/// 8 DEM steps.
+#[test]
+fn an_inlet_not_yet_on_leaves_the_sub_cycle_long() {
+    let gas_steps = |start: f64| {
+        let text = bubbling_column(20.0, 1).replace(
+            "velocity = 20\n",
+            &format!("velocity = 20\nstart = {start}\n"),
+        );
+        let mut m = build(&text);
+        for _ in 0..400 {
+            step(&mut m);
+        }
+        m.model.coupling.as_ref().unwrap().gas_steps().0
+    };
+    let (before, blowing) = (gas_steps(1.0), gas_steps(0.0));
+    println!("gas steps in 400 DEM steps: {before} before the blast, {blowing} blowing");
+    assert!(before <= 4, "{before}");
+    assert!(blowing >= 40, "{blowing}");
+}

@@ -184,6 +184,17 @@ impl GasSolver {
         -face.inward_sign() * sum * self.grid.face_area(a)
     }
 
+    /// The first time any uniform inlet or tuyere blows, s; `None` if none ever does.
+    pub fn first_inflow(&self) -> Option<f64> {
+        let inlets = self.bcs.faces.iter().filter_map(|f| match f {
+            FaceBc::Inlet { ramp, .. } => Some(ramp),
+            _ => None,
+        });
+        (inlets.chain(self.tuyeres.iter().map(|t| &t.ramp)))
+            .filter_map(|r| r.first_on())
+            .reduce(f64::min)
+    }
+
     /// The largest stable gas step for the next step, s: C / max_c Σ_a s_a,c/Δx_a with
     /// C = min(courant, α), where s_a,c is the larger |u_a| of cell c's two a-faces. Inlet and
     /// tuyere faces count at full blast with the void fraction `eps` of that step. Infinite when
@@ -197,7 +208,19 @@ impl GasSolver {
     /// # Panics
     /// If `eps` is for another grid.
     pub fn max_stable_dt(&self, eps: &CellField) -> f64 {
+        self.max_stable_dt_until(eps, f64::INFINITY)
+    }
+
+    /// [`max_stable_dt`](Self::max_stable_dt) for steps that end by `until`: an inlet or tuyere
+    /// that is still off at `until` (its flow's [`first_on`](crate::Ramp::first_on) is at or
+    /// after it) blows nothing within them and does not count. Before the blast, the gas then
+    /// steps at the pace of its own motion (the fill's displacement flow), not the jet's.
+    ///
+    /// # Panics
+    /// If `eps` is for another grid.
+    pub fn max_stable_dt_until(&self, eps: &CellField, until: f64) -> f64 {
         assert_eq!(eps.grid_cells(), self.grid.n, "eps is for another grid");
+        let blowing = self.first_inflow().is_some_and(|t| t < until);
         let n = self.grid.n;
         let inv_dx: [f64; 3] = std::array::from_fn(|a| 1.0 / self.grid.dx[a]);
         let raws = self.vel.raws();
@@ -205,7 +228,7 @@ impl GasSolver {
         let inflow = |face: BoxFace, cell: [usize; 3]| {
             let (b, c) = other_axes(face.axis());
             let q = self.full_inflow[face.index()][cell[b] + n[b] * cell[c]];
-            if q > 0.0 {
+            if blowing && q > 0.0 {
                 q / eps.get(cell[0], cell[1], cell[2])
             } else {
                 0.0
