@@ -610,7 +610,8 @@ fn an_inlet_not_yet_on_does_not_limit_the_gas_step() {
     vel.x.set(1, 0, 0, -3.0);
     vel.z.set(0, 0, 1, 2.0);
     let eps = CellField::from_fn(&grid, |i, _, k| if i + k == 0 { 0.5 } else { 1.0 });
-    let mut s = GasSolver::with_params(grid.clone(), AIR, bcs, SolaParams::default()).unwrap();
+    let mut s =
+        GasSolver::with_params(grid.clone(), AIR, bcs.clone(), SolaParams::default()).unwrap();
     s.set_state(&CellField::zeros(&grid), &vel).unwrap();
     assert_eq!(s.first_inflow(), Some(1.0));
     let c = 0.9;
@@ -623,16 +624,7 @@ fn an_inlet_not_yet_on_does_not_limit_the_gas_step() {
     }
     assert!(rel(s.max_stable_dt(&eps), c / 70.0) < 1e-14);
     // A gas at rest before its blast: no limit at all.
-    let quiet = BoundaryConditions::walls()
-        .with_face(
-            BoxFace::ZMin,
-            FaceBc::Inlet {
-                velocity: 8.0,
-                ramp: Ramp::linear(1.0, 1.0),
-            },
-        )
-        .with_face(BoxFace::ZMax, FaceBc::Outlet { pressure: 0.0 });
-    let s = GasSolver::with_params(grid.clone(), AIR, quiet, SolaParams::default()).unwrap();
+    let s = GasSolver::with_params(grid.clone(), AIR, bcs, SolaParams::default()).unwrap();
     assert_eq!(s.max_stable_dt_until(&eps, 0.5), f64::INFINITY);
 }
 
