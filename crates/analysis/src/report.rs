@@ -249,6 +249,11 @@ fn raceway(a: &Analysis) -> String {
             "Depth / Nomura, drag diameter",
             opt(r.depth_over_nomura_drag, 1.0),
         ),
+        (
+            "Depth change, first third to last",
+            a.depth_change
+                .map_or_else(|| NONE.to_owned(), |c| format!("{:+.1}%", 100.0 * c)),
+        ),
     ];
     format!("<div>\n<h3>Raceway</h3>\n{}</div>\n", pairs(&rows))
 }
@@ -417,6 +422,11 @@ mod tests {
         assert_eq!(a.caveats.len(), 1, "{:?}", a.caveats);
         assert!(a.caveats[0].contains("it shallows from a mean depth of 53.6 mm"));
         assert!(text.contains(&escape(&a.caveats[0])));
+        let change = format!("<td>{:+.1}%</td>", 100.0 * a.depth_change.unwrap());
+        assert!(
+            change.starts_with("<td>-1") && text.contains(&change),
+            "{change}"
+        );
         // The scenario's name is escaped, never raw markup.
         assert!(text.contains("synthetic &lt;slot&gt; &amp; co"));
         assert!(!text.contains("<slot>"));
