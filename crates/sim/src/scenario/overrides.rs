@@ -84,8 +84,22 @@ fn out_of_range(raw: &str) -> Option<String> {
         .then(|| format!("{raw} is out of range: a number must be finite, within ±1.8e308"))
 }
 
+/// The face names of `[contact.face."F"]`.
+const FACE_NAMES: [&str; 6] = ["x-", "x+", "y-", "y+", "z-", "z+"];
+
+/// Whether `--set` may create the table at `path` when the file lacks it: only `contact.face`
+/// and a face's table under it, whose names are fixed, so that a typo cannot create one.
+fn may_create(path: &[String]) -> bool {
+    match path {
+        [c, f] => c == "contact" && f == "face",
+        [c, f, face] => c == "contact" && f == "face" && FACE_NAMES.contains(&face.as_str()),
+        _ => false,
+    }
+}
+
 /// Walks to the parent of the override's last segment through existing tables and entries only (a
-/// typo in a table name must not silently create a table) and sets the value there.
+/// typo in a table name must not silently create a table; [`may_create`] names the exceptions)
+/// and sets the value there.
 pub(super) fn set(root: &mut Item, o: &Override) -> Result<(), String> {
     let Some((last, parents)) = o.path.split_last() else {
         return Err("the key is empty".to_owned());
@@ -94,6 +108,12 @@ pub(super) fn set(root: &mut Item, o: &Override) -> Result<(), String> {
     for (depth, segment) in parents.iter().enumerate() {
         let at = || o.path[..=depth].join(".");
         node = match node {
+            NodeMut::Table(t) if t.get(segment).is_none() && may_create(&o.path[..=depth]) => {
+                let mut table = Table::new();
+                table.set_implicit(depth == 1);
+                t.insert(segment, Item::Table(table));
+                t.get_mut(segment).map(NodeMut::of_item)
+            }
             NodeMut::Table(t) => t.get_mut(segment).map(NodeMut::of_item),
             NodeMut::Inline(t) => t.get_mut(segment).map(NodeMut::of_value),
             NodeMut::Array(a) => {

@@ -161,6 +161,21 @@ fn set_through_a_missing_table_is_an_error() {
     assert!(e.message.contains("there is no `output`"), "{e}");
 }
 
+/// A face's own contact law may be set where the file has none: `contact.face` and the face's
+/// table are created (their names are fixed), and nothing else is.
+#[test]
+fn set_creates_a_face_contact_table_and_nothing_else() {
+    let s = parse(&["contact.face.y-.friction=0", "contact.face.y+.friction=0.1"]).unwrap();
+    assert_eq!(s.contact.wall_on(Face::YMin).friction, 0.0);
+    assert_eq!(s.contact.wall_on(Face::YMax).friction, 0.1);
+    assert_eq!(s.contact.wall_on(Face::ZMin).friction, 0.3);
+    assert_eq!(s.contact.wall_on(Face::YMin).stiffness, 1.6e4);
+    let e = parse_err(&["contact.face.y0.friction=0"]);
+    assert!(e.message.contains("there is no `contact.face.y0`"), "{e}");
+    let e = parse_err(&["contact.fase.y-.friction=0"]);
+    assert!(e.message.contains("there is no `contact.fase`"), "{e}");
+}
+
 #[test]
 fn set_with_a_bad_index_is_an_error() {
     let e = parse_err(&["particles.fill.3.count=5"]);
