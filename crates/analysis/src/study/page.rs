@@ -107,7 +107,8 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
         opt(r.and_then(|r| r.blast_energy), 1.0),
         opt(r.and_then(|r| r.blast_power), 1.0),
         opt(r.and_then(|r| r.depth_mean), 1e3),
-        pct(r.and_then(|r| r.depth_change)),
+        r.and_then(|r| r.depth_change)
+            .map_or_else(|| NONE.to_owned(), |c| format!("{:+.1}%", 100.0 * c)),
     ]);
     let note = c.error.as_deref().map_or_else(String::new, |e| {
         format!("<span class=\"note\">{}</span>", escape(e))
@@ -133,7 +134,7 @@ mod tests {
         assert!(text.contains("href=\"cases/d0.008-v10/report.html\""));
         assert!(text.contains("<span class=\"badge unstable\">unstable</span>"));
         assert!(text.contains("no such file &amp; more"));
-        assert!(text.contains("<th>Depth change</th>") && text.contains("<td>2.0%</td>"));
+        assert!(text.contains("<th>Depth change</th>") && text.contains("<td>+2.0%</td>"));
         assert_eq!(
             text.matches("src=\"data:image/png;base64,").count(),
             figures.len()
