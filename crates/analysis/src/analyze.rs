@@ -6,7 +6,7 @@ use crate::error::AnalysisError;
 use crate::hysteresis::{hysteresis, Hysteresis};
 use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
 use crate::series::{resample, Series};
-use crate::settling::{depth_change, still_developing};
+use crate::settling::Thirds;
 use crate::signal::{
     autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
     Spectrum,
@@ -232,10 +232,10 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
     let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
     let mut caveats = caveats(&on_base);
-    caveats.extend(
-        on_base("raceway_depth")
-            .and_then(|d| still_developing(&d, frame.t0, frame.dt, opts.thresholds.settle_change)),
-    );
+    let depth = on_base("raceway_depth");
+    let thirds = depth.as_deref().and_then(Thirds::of);
+    caveats
+        .extend(thirds.and_then(|t| t.caveat(frame.t0, frame.dt, opts.thresholds.settle_change)));
     caveats.extend(probes_disagree(&probes, probe.as_deref()));
     let correlation = pressure.as_ref().map(|p| {
         correlation(
@@ -264,7 +264,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         burden_mean_descent: motion.as_ref().and_then(|m| m.mean),
         burden_travel: travel,
         raceway,
-        depth_change: on_base("raceway_depth").and_then(|d| depth_change(&d)),
+        depth_change: thirds.map(|t| t.change()),
         efficiency,
         energy,
         run_efficiency: info.as_ref().and_then(|i| i.efficiency),
@@ -280,7 +280,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         time,
         pressure,
         kinetic,
-        depth: on_base("raceway_depth"),
+        depth,
         height: on_base("raceway_height"),
         stoppages: analysis.burden.as_ref().map_or_else(Vec::new, |b| {
             b.episodes
