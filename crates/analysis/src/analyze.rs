@@ -208,41 +208,39 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let raceway = raceway_stats(&on_base, tuyere.as_ref());
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
-    let motion = descent
-        .as_ref()
-        .map(|d| burden_stats(d, &frame, &opts.thresholds, diameter));
-    let burden = motion.as_ref().and_then(|m| m.judged.clone());
-    let travel = motion.as_ref().and_then(|m| m.travel);
+    let BurdenMotion {
+        mean: mean_descent,
+        smoothed,
+        travel,
+        judged: burden,
+    } = descent.as_ref().map_or_else(BurdenMotion::default, |d| {
+        burden_stats(d, &frame, &opts.thresholds, diameter)
+    });
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
     let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
     let efficiency = energy
         .as_ref()
         .filter(|e| e.blast_energy > 0.0)
         .map(|e| e.dissipated_energy / e.blast_energy);
-    let evidence = Evidence {
-        open_fraction: raceway.as_ref().map(|r| r.open_fraction),
-        depth_in_diameters: raceway
-            .as_ref()
-            .zip(tuyere.as_ref())
-            .map(|(r, t)| r.depth_mean / t.diameter),
-        long_term: pressure_stats.as_ref().map(long_term_evidence),
-        stoppages: burden.as_ref().map(|b| (b.stoppages, b.stopped_fraction)),
-        burden_travel: travel,
-    };
+    let evidence = evidence(
+        raceway.as_ref(),
+        tuyere.as_ref(),
+        pressure_stats.as_ref(),
+        burden.as_ref(),
+        travel,
+    );
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
     let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
-    let mut caveats = caveats(&on_base);
     let depth = on_base("raceway_depth");
     let thirds = depth.as_deref().and_then(Thirds::of);
-    caveats
-        .extend(thirds.and_then(|t| t.caveat(frame.t0, frame.dt, opts.thresholds.settle_change)));
-    caveats.extend(probes_disagree(&probes, probe.as_deref()));
-    let correlation = pressure.as_ref().map(|p| {
-        correlation(
-            &split(&detrend(&p.raw), frame.dt, frame.cutoff).long,
-            &split(&detrend(&kinetic.raw), frame.dt, frame.cutoff).long,
-        )
-    });
+    let settling = thirds.and_then(|t| t.caveat(frame.t0, frame.dt, opts.thresholds.settle_change));
+    let caveats = (caveats(&on_base).into_iter())
+        .chain(settling)
+        .chain(probes_disagree(&probes, probe.as_deref()))
+        .collect();
+    let correlation = pressure
+        .as_ref()
+        .map(|p| long_term_correlation(p, &kinetic, &frame));
     let (blast_path, looped) = blast_schedule(&series);
     let analysis = Analysis {
         run: dir.display().to_string(),
@@ -261,7 +259,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         kinetic_energy: stats(&kinetic, &frame),
         pressure_kinetic_correlation: correlation,
         burden,
-        burden_mean_descent: motion.as_ref().and_then(|m| m.mean),
+        burden_mean_descent: mean_descent,
         burden_travel: travel,
         raceway,
         depth_change: thirds.map(|t| t.change()),
@@ -273,11 +271,10 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         thresholds: opts.thresholds,
         hysteresis: looped,
     };
-    let time = (0..frame.n)
-        .map(|k| frame.t0 + k as f64 * frame.dt)
-        .collect();
     let traces = Traces {
-        time,
+        time: (0..frame.n)
+            .map(|k| frame.t0 + k as f64 * frame.dt)
+            .collect(),
         pressure,
         kinetic,
         depth,
@@ -288,10 +285,33 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
                 .map(|e| [e[0] + frame.t0, e[1] + frame.t0])
                 .collect()
         }),
-        descent: descent.zip(motion.and_then(|m| m.smoothed)),
+        descent: descent.zip(smoothed),
         blast_path,
     };
     Ok((analysis, traces))
+}
+
+/// The correlation of two traces' long-term parts (below the window's cutoff frequency).
+fn long_term_correlation(a: &Trace, b: &Trace, f: &Frame) -> f64 {
+    let long = |t: &Trace| split(&detrend(&t.raw), f.dt, f.cutoff).long;
+    correlation(&long(a), &long(b))
+}
+
+/// What the verdict weighs, from the window's statistics.
+fn evidence(
+    raceway: Option<&Raceway>,
+    tuyere: Option<&Tuyere>,
+    pressure: Option<&SignalStats>,
+    burden: Option<&Burden>,
+    travel: Option<f64>,
+) -> Evidence {
+    Evidence {
+        open_fraction: raceway.map(|r| r.open_fraction),
+        depth_in_diameters: raceway.zip(tuyere).map(|(r, t)| r.depth_mean / t.diameter),
+        long_term: pressure.map(long_term_evidence),
+        stoppages: burden.map(|b| (b.stoppages, b.stopped_fraction)),
+        burden_travel: travel,
+    }
 }
 
 /// The blast energy delivered and the energy dissipated over the `n` resampled rows of the
@@ -591,7 +611,8 @@ fn raceway_stats(
 }
 
 /// The burden's motion over the window: its mean descent, smoothed descent and travel, and its
-/// stoppages when they can be judged.
+/// stoppages when they can be judged. All `None` without a descent column.
+#[derive(Default)]
 struct BurdenMotion {
     /// `None` when the descent has no finite sample.
     mean: Option<f64>,

@@ -228,6 +228,69 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     assert_eq!(csv_again, csv);
 }
 
+/// The page shows a started case as running, not pending, while it runs; a signal to the sweep
+/// marks it interrupted.
+#[test]
+fn a_running_case_is_marked_running() {
+    let dir = scratch("sweep-running");
+    let sweep = dir.join("slot-study.toml");
+    let long = slot_study()
+        .replace("\"run.end_time\" = 0.03", "\"run.end_time\" = 30.0")
+        .replace("[3.0e-3, 4.0e-3]", "[3.0e-3]");
+    fs::write(&sweep, long).unwrap();
+    let out_dir = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_raceway"))
+        .args(["sweep", sweep.to_str().unwrap(), "--out"])
+        .arg(&out_dir)
+        .args(["--jobs", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status_of = || {
+        let csv = fs::read_to_string(out_dir.join("sweep.csv")).unwrap_or_default();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = header.iter().position(|c| *c == "status")?;
+        Some(lines.next()?.split(',').nth(col)?.to_owned())
+    };
+    let started = Instant::now();
+    let mut seen = Vec::new();
+    while started.elapsed().as_secs() < 120 {
+        if let Some(s) = status_of() {
+            if seen.last() != Some(&s) {
+                seen.push(s.clone());
+            }
+            if s == "running" {
+                break;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let sent = Command::new("kill")
+        .args(["-s", "INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let signalled = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if signalled.elapsed().as_secs() > 60 {
+            let _ = child.kill();
+            panic!("the sweep went on for a minute after SIGINT");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        seen.last().map(String::as_str),
+        Some("running"),
+        "{seen:?}: {stderr}"
+    );
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert_eq!(status_of().as_deref(), Some("interrupted"), "{stderr}");
+}
+
 /// `--emit slurm` writes the job array (one task per case) and the preparation's job, and runs
 /// nothing.
 #[test]

@@ -52,6 +52,15 @@ pub enum Ended {
     Failed(String),
 }
 
+/// What the pool tells its caller of a task.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// Its child has started, so that a study page can show it as running.
+    Started,
+    /// Its child has ended.
+    Ended(Ended),
+}
+
 /// What a pool is for: how many run at once, out of how many cores, and where it stands in the
 /// whole study (for the `[done/total]` of the progress lines).
 pub struct Pool<'a> {
@@ -79,8 +88,9 @@ impl Pool<'_> {
     /// Runs `tasks`, at most `jobs` at once, each with `max(1, cores / jobs)` threads (jobs
     /// counted no higher than the tasks, so that a study of two cases on sixteen cores runs
     /// each on eight). After a signal no task starts, the running ones get SIGINT and are
-    /// waited for. `on_end` gets each finished task and returns the words of its end line.
-    pub fn run(&mut self, tasks: Vec<Task>, on_end: &mut dyn FnMut(&Task, Ended) -> String) {
+    /// waited for. `on` hears of each task's start, and of its end, for which it returns the
+    /// words of the end line (what it returns for a start is not used).
+    pub fn run(&mut self, tasks: Vec<Task>, on: &mut dyn FnMut(&Task, Event) -> String) {
         let jobs = self.jobs.min(tasks.len()).max(1);
         let threads = (self.cores / jobs).max(1);
         let mut queue: VecDeque<Task> = tasks.into();
@@ -96,14 +106,17 @@ impl Pool<'_> {
             while !stopping && running.len() < jobs {
                 let Some(task) = queue.pop_front() else { break };
                 match self.start(&task, threads) {
-                    Ok((child, started)) => running.push(Running {
-                        first: None,
-                        latest: (started, task.start_time),
-                        task,
-                        child,
-                        started,
-                    }),
-                    Err(e) => self.end(&task, Ended::Failed(e), 0.0, on_end),
+                    Ok((child, started)) => {
+                        on(&task, Event::Started);
+                        running.push(Running {
+                            first: None,
+                            latest: (started, task.start_time),
+                            task,
+                            child,
+                            started,
+                        });
+                    }
+                    Err(e) => self.end(&task, Ended::Failed(e), 0.0, on),
                 }
             }
             let mut i = 0;
@@ -118,7 +131,7 @@ impl Pool<'_> {
                     Ok(Some(s)) => ended(s, &r.task.dir, self.stop.load(Ordering::Relaxed)),
                     _ => Ended::Failed("lost track of the child process".to_owned()),
                 };
-                self.end(&r.task, ended, r.started.elapsed().as_secs_f64(), on_end);
+                self.end(&r.task, ended, r.started.elapsed().as_secs_f64(), on);
             }
             if running.is_empty() && (queue.is_empty() || self.stop.load(Ordering::Relaxed)) {
                 return;
@@ -154,10 +167,10 @@ impl Pool<'_> {
         task: &Task,
         ended: Ended,
         wall: f64,
-        on_end: &mut dyn FnMut(&Task, Ended) -> String,
+        on: &mut dyn FnMut(&Task, Event) -> String,
     ) {
         self.done += 1;
-        let words = on_end(task, ended);
+        let words = on(task, Event::Ended(ended));
         eprintln!(
             "[{}/{}] {}: {words} ({})",
             self.done,

@@ -10,7 +10,7 @@ mod slurm;
 mod spec;
 
 use analysis::study::Case;
-use exec::{Ended, Pool, Task};
+use exec::{Ended, Event, Pool, Task};
 use plan::{CasePlan, Plan};
 use results::State;
 use std::path::Path;
@@ -132,8 +132,13 @@ fn execute(plan: &Plan, exe: &Path, jobs: usize, cores: usize) -> ExitCode {
     if !results::write(plan, &cases) {
         return ExitCode::from(1);
     }
-    pool.run(tasks, &mut |task, ended| {
+    pool.run(tasks, &mut |task, event| {
         let case = &mut cases[task.id];
+        let Event::Ended(ended) = event else {
+            case.status = "running".to_owned();
+            results::write(plan, &cases);
+            return String::new();
+        };
         match ended {
             Ended::Completed => results::completed(case, &task.dir, &opts, true),
             Ended::Interrupted => results::record(case, "interrupted", None, None),
@@ -250,7 +255,10 @@ fn prepare(
     let (done, total, jobs) = (pool.done, pool.total, pool.jobs);
     (pool.done, pool.total, pool.jobs) = (0, 1, 1);
     let mut outcome = Ended::Interrupted;
-    pool.run(vec![task], &mut |_, ended| {
+    pool.run(vec![task], &mut |_, event| {
+        let Event::Ended(ended) = event else {
+            return String::new();
+        };
         let words = match &ended {
             Ended::Completed => "completed".to_owned(),
             Ended::Interrupted => "interrupted".to_owned(),
