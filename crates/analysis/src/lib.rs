@@ -22,5 +22,5 @@ pub mod verdict;
 
 pub use analyze::{analyze, Analysis, Options, Traces};
 pub use error::AnalysisError;
-pub use outputs::analyze_and_write;
+pub use outputs::{analyze_and_write, write_outputs};
 pub use verdict::{Thresholds, Verdict};

@@ -226,6 +226,23 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     );
     let csv_again = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
     assert_eq!(csv_again, csv);
+
+    // A new analysis window runs nothing again but analyses every case anew, on disk too.
+    fs::write(&sweep, slot_study().replace("from = 0.01", "from = 0.015")).unwrap();
+    let out = raceway(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    for c in &cases {
+        let a: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(c.join("analysis.json")).unwrap()).unwrap();
+        let from = a["window"][0].as_f64().unwrap();
+        assert!(
+            (from - 0.015).abs() < 1e-12,
+            "{}: window from {from}",
+            c.display()
+        );
+    }
 }
 
 /// The page shows a started case as running, not pending, while it runs; a signal to the sweep

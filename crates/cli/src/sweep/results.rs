@@ -3,7 +3,7 @@
 
 use super::plan::Plan;
 use analysis::study::{Case, CaseResult};
-use analysis::{analyze, analyze_and_write, Options, Thresholds};
+use analysis::{analyze, write_outputs, Analysis, Options, Thresholds};
 use std::path::Path;
 
 /// Where a run directory stands.
@@ -54,32 +54,29 @@ pub fn options(plan: &Plan) -> Options {
 }
 
 /// Analyses a finished case. Its outputs (`analysis.json`, plots, report) are written when
-/// `fresh` (it has just run) or when its `analysis.json` is missing or was made with another
-/// cutoff or other thresholds; otherwise the numbers are only computed again from its series
-/// (a fraction of a second), for the table.
+/// `fresh` (it has just run) or when its `analysis.json` is missing or was made over another
+/// window, with another cutoff or with other thresholds; otherwise the numbers are only
+/// computed again from its series (a fraction of a second), for the table.
 pub fn analyse(dir: &Path, opts: &Options, fresh: bool) -> Result<CaseResult, String> {
-    let written = if fresh || stale(dir, opts) {
-        analyze_and_write(dir, opts)
-    } else {
-        analyze(dir, opts).map(|(a, _)| a)
-    };
-    written
-        .map(|a| CaseResult::of(&a))
-        .map_err(|e| e.to_string())
+    let (a, traces) = analyze(dir, opts).map_err(|e| e.to_string())?;
+    if fresh || stale(dir, &a) {
+        write_outputs(dir, &a, &traces, opts).map_err(|e| e.to_string())?;
+    }
+    Ok(CaseResult::of(&a))
 }
 
-/// True unless `analysis.json` exists with this cutoff and these thresholds.
-fn stale(dir: &Path, opts: &Options) -> bool {
-    let Some(a) = read_json(&dir.join("analysis.json")) else {
+/// True unless `analysis.json` exists with the window, the cutoff and the thresholds of `a`.
+fn stale(dir: &Path, a: &Analysis) -> bool {
+    let Some(on_disk) = read_json(&dir.join("analysis.json")) else {
         return true;
     };
-    let cutoff_differs = match (opts.cutoff, a["cutoff"].as_f64()) {
-        (Some(want), Some(have)) => (want - have).abs() > 1e-9 * want.abs(),
-        (Some(_), None) => true,
-        (None, _) => false,
+    let near = |have: &serde_json::Value, want: f64| {
+        have.as_f64()
+            .is_some_and(|h| (h - want).abs() <= 1e-9 * want.abs().max(1.0))
     };
-    let thresholds: Option<Thresholds> = serde_json::from_value(a["thresholds"].clone()).ok();
-    cutoff_differs || thresholds != Some(opts.thresholds)
+    let window = (0..2).all(|k| near(&on_disk["window"][k], a.window[k]));
+    let thresholds: Option<Thresholds> = serde_json::from_value(on_disk["thresholds"].clone()).ok();
+    !(window && near(&on_disk["cutoff"], a.cutoff) && thresholds == Some(a.thresholds))
 }
 
 /// A case's row after its run ended one way or another.
