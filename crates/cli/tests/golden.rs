@@ -84,6 +84,6 @@ fn settle_box_is_unchanged() {
 fn tuyere_slot_is_unchanged() {
     check(
         "tuyere-slot",
-        [0x019a859e252dfd14, 0xea1aaa123601fa1f, 0x6d494f2cf3fb8305],
+        [0xe1406949127fa571, 0x1795bca8fbb8b01b, 0x763dc98c934baf7a],
     );
 }

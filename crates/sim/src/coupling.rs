@@ -161,6 +161,9 @@ struct CellSums {
     scratch: Vec<f64>,
 }
 
+/// A sphere's centre and radius, m.
+pub type Sphere = (DVec3, f64);
+
 /// The coupled state: the gas solver and everything exchanged with the particles.
 /// Everything here is state: a checkpoint serialises it whole, so that a resumed run continues bit
 /// for bit.
@@ -205,6 +208,9 @@ pub struct Coupling {
     chunk_sums: Vec<(DVec3, DVec3)>,
     #[serde(skip)]
     plane_sums: Vec<[f64; 3]>,
+    /// Scratch of [`Coupling::convert_solids`]: the solid volume converted per cell.
+    #[serde(skip)]
+    converted: Vec<f64>,
     exchange: Exchange,
     cycle: SubCycle,
     tally: Tally,
@@ -349,6 +355,7 @@ impl Coupling {
             eps_between: Vec::new(),
             chunk_sums: Vec::new(),
             plane_sums: Vec::new(),
+            converted: Vec::new(),
             exchange: Exchange::default(),
             cycle: SubCycle {
                 block: 0,
@@ -451,6 +458,39 @@ impl Coupling {
         }
         self.cycle.left -= 1;
         Ok(())
+    }
+
+    /// Takes the particles a sink has just removed and a feed has just added (centre, radius)
+    /// out of and into the last exchange's ε as well, so that the gas sees them as converted in
+    /// place, not as solid that moved: ∂ε/∂t over the next exchange carries the bed's motion
+    /// alone. Otherwise a removal is a sink of gas volume in its cells (a 40 mm particle in a
+    /// 1.3 L cell changes ε by 0.025 within one exchange of a few hundred microseconds), which
+    /// the incompressible gas answers with a pressure pulse through the bed. Coke burns into
+    /// gas, so no gas flows in to fill its place. The same footprint, smoothing and clamp as
+    /// the exchange's own ε.
+    pub fn convert_solids(&mut self, removed: &[Sphere], added: &[Sphere]) {
+        if removed.is_empty() && added.is_empty() {
+            return;
+        }
+        let grid = self.gas.grid().clone();
+        let rmax = (removed.iter().chain(added)).fold(0.0_f64, |m, &(_, r)| m.max(r));
+        let mut foot = Footprint::default();
+        foot.place(&grid, rmax);
+        let delta = &mut self.converted;
+        delta.clear();
+        delta.resize(grid.num_cells(), 0.0);
+        for (list, sign) in [(removed, -1.0), (added, 1.0)] {
+            for &(x, r) in list {
+                foot.for_each_cell_of(x, r, sign * sphere_volume(r), |c, w| delta[c] += w);
+            }
+        }
+        smooth(delta, grid.n, &grid, self.params.smoothing);
+        let (vc, scratch) = (grid.cell_volume(), &mut self.sums.scratch);
+        self.eps_old.copy_to_slice(scratch);
+        for (e, d) in scratch.iter_mut().zip(delta.iter()) {
+            *e = (*e - d / vc).clamp(self.params.min_voidage, 1.0);
+        }
+        self.eps_old.copy_from_slice(scratch);
     }
 
     /// The voidage of each fixed bed, as used now.

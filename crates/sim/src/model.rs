@@ -40,8 +40,13 @@ impl Model {
     /// be stepped; then the gas step, when a sub-cycle has just ended; then the particles, under
     /// the drag of the latest gas step.
     pub fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        self.sources
+        let acted = self
+            .sources
             .before_dem_step(&mut self.system, dt, self.coupling.as_ref());
+        if let (true, Some(c)) = (acted, self.coupling.as_mut()) {
+            let (removed, added) = self.sources.changed();
+            c.convert_solids(removed, added);
+        }
         if let Some(c) = self.coupling.as_mut() {
             c.before_dem_step(&mut self.system, dt)
                 .map_err(StepError::Gas)?;

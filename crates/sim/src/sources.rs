@@ -5,7 +5,8 @@
 //! They act every [`INTERVAL`] of simulated time, at the first DEM step within half a step of
 //! each multiple of it, before that step. The gas sees the change at its next step: until then
 //! new particles feel no gas force, and the drag the last gas step paid for a removed particle
-//! goes with it (at most one sub-cycle). Everything is sequential and keyed on particle ids and
+//! goes with it (at most one sub-cycle). The gas takes what they remove or add as converted in
+//! place, not as solid that moved, so a removal drives no flow ([`Coupling::convert_solids`]). Everything is sequential and keyed on particle ids and
 //! positions, never on slots, so the result is the same for any thread count.
 //!
 //! **Sinks.** Each keeps a mass budget, rate × the time since its `start`. At each action it lists
@@ -32,7 +33,7 @@
 //! above the bed top, low down in it (a layer about twice as loose as packed): enough to restore
 //! the level, no more. With no room for all of them it adds those that fit.
 
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, Sphere};
 use crate::fill::fill_region;
 use crate::raceway::{self, Opening};
 use crate::scenario::{Scenario, Zone};
@@ -120,6 +121,9 @@ struct Scratch {
     candidates: Vec<(f64, u64, usize)>,
     taken: Vec<bool>,
     gone: Vec<usize>,
+    /// Centre and radius of the particles the latest action removed, and of those it added.
+    removed_at: Vec<Sphere>,
+    added_at: Vec<Sphere>,
     /// (bin, particle top) of a feed's column.
     heights: Vec<(usize, f64)>,
     /// Per gas cell: in a raceway consume's zone.
@@ -195,17 +199,33 @@ impl Sources {
         self.sinks.is_empty() && self.feeds.is_empty()
     }
 
-    /// Call before every DEM step of `dt`: acts when an [`INTERVAL`] has passed. `gas` is the
-    /// coupling whose void fraction places a raceway consume.
-    pub fn before_dem_step(&mut self, system: &mut System, dt: f64, gas: Option<&Coupling>) {
+    /// Call before every DEM step of `dt`: acts when an [`INTERVAL`] has passed, and then
+    /// returns true ([`Sources::changed`] says what it did). `gas` is the coupling whose void
+    /// fraction places a raceway consume.
+    pub fn before_dem_step(
+        &mut self,
+        system: &mut System,
+        dt: f64,
+        gas: Option<&Coupling>,
+    ) -> bool {
         let t = system.time();
         if self.is_empty() || t + 0.5 * dt < self.next_action as f64 * INTERVAL {
-            return;
+            return false;
         }
+        self.scratch.removed_at.clear();
+        self.scratch.added_at.clear();
         self.remove(system, t, gas);
         self.feed(system);
         self.last = t;
         self.next_action = ((t + 0.5 * dt) / INTERVAL).floor() as u64 + 1;
+        true
+    }
+
+    /// Centre and radius of each particle the latest action removed, then of each it added:
+    /// for the gas, which takes them as converted in place, not as solid moved away
+    /// ([`Coupling::convert_solids`]).
+    pub fn changed(&self) -> (&[Sphere], &[Sphere]) {
+        (&self.scratch.removed_at, &self.scratch.added_at)
     }
 
     /// Mass each sink has removed, kg: the discharges in file order, then the consumes.
@@ -231,6 +251,7 @@ impl Sources {
             taken,
             gone,
             zone,
+            removed_at,
             ..
         } = &mut self.scratch;
         taken.clear();
@@ -290,6 +311,7 @@ impl Sources {
             }
         }
         if !gone.is_empty() {
+            removed_at.extend(gone.iter().map(|&i| (p.pos[i], p.radius[i])));
             system.remove_particles(gone);
         }
     }
@@ -328,6 +350,7 @@ impl Sources {
                 continue;
             }
             let (first, count) = (self.next_id, sites.len() as u64);
+            self.scratch.added_at.extend(sites.iter().map(|&x| (x, r)));
             let density = self.density;
             system.add_particles(sites.into_iter().enumerate().map(|(j, pos)| NewParticle {
                 id: first + j as u64,

@@ -629,3 +629,43 @@ rate = 0.02
         "consumed {removed} kg, expected {expected} kg within one particle ({mass} kg)"
     );
 }
+
+/// A frozen bed in still gas under an outlet, with a consume and a discharge taking particles
+/// out and a feed putting them in: the gas takes each as converted in place, so it stays still.
+/// The bed does not move, so every change of ε is a source's, and the known answer is no flow.
+#[test]
+fn particles_taken_out_or_put_in_move_no_gas() {
+    let gas = "[gas]\ndensity = 1.2\nviscosity = 1.8e-5\ncells = [6, 1, 20]\n\
+               [[gas.outlet]]\nface = \"z+\"\n";
+    let text = hopper(&format!("{DISCHARGE}\n{CONSUME}\n{FEED}\n{gas}"))
+        .replace("density = 1000.0", "density = 1000.0\nfrozen = true")
+        .replace("start = 0.2", "start = 0.0")
+        .replace("stock_level = 0.12", "stock_level = 0.15");
+    let mut m = build(&text);
+    let (mut largest_p, mut largest_u) = (0.0_f64, 0.0_f64);
+    let n0 = m.model.system.particles.len();
+    while m.model.system.time() < 0.2 {
+        step(&mut m);
+        let gas = m.model.coupling.as_ref().unwrap().gas();
+        largest_p = gas
+            .pressure()
+            .values()
+            .fold(largest_p, |a, p| a.max(p.abs()));
+        for f in [
+            gas.u().values().collect::<Vec<_>>(),
+            gas.w().values().collect(),
+        ] {
+            largest_u = f.iter().fold(largest_u, |a, u| a.max(u.abs()));
+        }
+    }
+    let removed: f64 = m.model.sources.removed_by_sink().iter().sum();
+    let one = 1000.0 * std::f64::consts::PI * 0.006f64.powi(3) / 6.0;
+    assert!(removed > 10.0 * one, "only {removed} kg taken out");
+    assert!(m.model.system.added_mass() > 0.0, "the feed added nothing");
+    assert_ne!(m.model.system.particles.len(), n0);
+    // Round-off, not a flow. Taken as solid that moved instead, the same removals drove up to
+    // 84 Pa and 3.9 m/s here (and, with no outlet, 78 kPa: a closed box has no incompressible
+    // flow that fills a vanished volume).
+    assert!(largest_p < 1e-9, "pressure up to {largest_p} Pa");
+    assert!(largest_u < 1e-9, "gas velocity up to {largest_u} m/s");
+}

@@ -46,16 +46,7 @@ impl Footprint {
     /// sum to 1 to round-off.
     pub(super) fn compute(&mut self, grid: &Grid, p: &Particles) {
         let n = p.len();
-        let rmax = p.max_radius();
-        self.span = (0..3)
-            .map(|a| ((2.0 * rmax / grid.dx[a]).ceil() as usize + 1).min(grid.n[a]))
-            .max()
-            .unwrap_or(1)
-            .max(1);
-        self.min = grid.min;
-        self.dx = grid.dx;
-        self.inv_dx = grid.dx.map(|d| 1.0 / d);
-        self.n = grid.n;
+        self.place(grid, p.max_radius());
         let mut first_z = std::mem::take(&mut self.first_z);
         first_z.resize(n, 0);
         let this = &*self;
@@ -114,6 +105,19 @@ impl Footprint {
         self.chunk_counts = counts;
     }
 
+    /// Takes the grid, for spheres of radius up to `rmax`.
+    pub(super) fn place(&mut self, grid: &Grid, rmax: f64) {
+        self.span = (0..3)
+            .map(|a| ((2.0 * rmax / grid.dx[a]).ceil() as usize + 1).min(grid.n[a]))
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        self.min = grid.min;
+        self.dx = grid.dx;
+        self.inv_dx = grid.dx.map(|d| 1.0 / d);
+        self.n = grid.n;
+    }
+
     /// First and last cell along axis `a` of a sphere at `x` of radius `r` (at most `span`).
     #[inline]
     pub(super) fn range(&self, a: usize, x: f64, r: f64) -> (usize, usize) {
@@ -169,9 +173,21 @@ impl Footprint {
         p: &Particles,
         i: usize,
         volume: f64,
+        f: impl FnMut(usize, f64),
+    ) {
+        self.for_each_cell_of(p.pos[i], p.radius[i], volume, f);
+    }
+
+    /// [`Footprint::for_each_cell`] of a sphere at `x` of radius `r` (at most the radius the
+    /// footprint was placed for).
+    #[inline]
+    pub(super) fn for_each_cell_of(
+        &self,
+        x: glam::DVec3,
+        r: f64,
+        volume: f64,
         mut f: impl FnMut(usize, f64),
     ) {
-        let (x, r) = (p.pos[i], p.radius[i]);
         let layer = self.n[0] * self.n[1];
         let (rx, ry) = (self.range(0, x.x, r), self.range(1, x.y, r));
         self.for_each_share(2, self.range(2, x.z, r), x.z, r, |kz, sz| {
