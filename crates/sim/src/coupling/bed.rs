@@ -1,7 +1,7 @@
 //! The solid of fixed beds and the voidage of a settled bed, per cell.
 
 use super::footprint::{flat, sphere_volume, Footprint};
-use super::FixedBed;
+use super::{Coupling, FixedBed};
 use dem::Particles;
 use gas::Grid;
 use glam::DVec3;
@@ -94,5 +94,40 @@ pub(super) fn smooth(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) 
                 }
             }
         }
+    }
+}
+
+impl Coupling {
+    /// The voidage of each fixed bed, as used now.
+    pub fn fixed_bed_voidage(&self) -> Vec<f64> {
+        self.beds.iter().map(|b| b.voidage).collect()
+    }
+
+    /// Gives the `"initial"` fixed beds the settled bed's voidage once the blast is due (at the
+    /// end of the sub-cycle that reaches it, time `t`). The last step's ε moves with them, so the
+    /// change is no ∂ε/∂t for the gas. A bed less than a cell deep keeps the provisional value,
+    /// which `raceway check` showed.
+    pub(super) fn resolve_initial_voidage(&mut self, p: &Particles, t: f64) {
+        let Some(pending) = self.pending.as_ref() else {
+            return;
+        };
+        if t < pending.at {
+            return;
+        }
+        let grid = self.gas.grid().clone();
+        if let Some(v) = initial_bed_voidage(&grid, p, pending.lo, pending.hi) {
+            for &b in &pending.beds {
+                self.beds[b].voidage = v;
+            }
+            let fixed = fixed_solid(&grid, &self.beds);
+            let scratch = &mut self.sums.scratch;
+            self.eps_old.copy_to_slice(scratch);
+            for ((e, new), old) in scratch.iter_mut().zip(&fixed).zip(&self.fixed) {
+                *e = (*e - (new - old) / grid.cell_volume()).clamp(self.params.min_voidage, 1.0);
+            }
+            self.eps_old.copy_from_slice(scratch);
+            self.fixed = fixed;
+        }
+        self.pending = None;
     }
 }

@@ -1,9 +1,43 @@
 //! One exchange's two halves: the particles spread over the grid (ε, the drag coefficients, the
-//! rate K and solid velocity of each face), and the gas forces set back on the particles.
+//! rate K and solid velocity of each face), and the gas forces set back on the particles; and the
+//! particles the sources take out or put in between two exchanges.
 
 use super::*;
 
 impl Coupling {
+    /// Takes the particles a sink has just removed and a feed has just added (centre, radius)
+    /// out of and into the last exchange's ε as well, so that the gas sees them as converted in
+    /// place, not as solid that moved: ∂ε/∂t over the next exchange carries the bed's motion
+    /// alone. Otherwise a removal is a sink of gas volume in its cells (a 40 mm particle in a
+    /// 1.3 L cell changes ε by 0.025 within one exchange of a few hundred microseconds), which
+    /// the incompressible gas answers with a pressure pulse through the bed. Coke burns into
+    /// gas, so no gas flows in to fill its place. The same footprint, smoothing and clamp as
+    /// the exchange's own ε.
+    pub fn convert_solids(&mut self, removed: &[Sphere], added: &[Sphere]) {
+        if removed.is_empty() && added.is_empty() {
+            return;
+        }
+        let grid = self.gas.grid().clone();
+        let rmax = (removed.iter().chain(added)).fold(0.0_f64, |m, &(_, r)| m.max(r));
+        let mut foot = Footprint::default();
+        foot.place(&grid, rmax);
+        let delta = &mut self.converted;
+        delta.clear();
+        delta.resize(grid.num_cells(), 0.0);
+        for (list, sign) in [(removed, -1.0), (added, 1.0)] {
+            for &(x, r) in list {
+                foot.for_each_cell_of(x, r, sign * sphere_volume(r), |c, w| delta[c] += w);
+            }
+        }
+        smooth(delta, grid.n, &grid, self.params.smoothing);
+        let (vc, scratch) = (grid.cell_volume(), &mut self.sums.scratch);
+        self.eps_old.copy_to_slice(scratch);
+        for (e, d) in scratch.iter_mut().zip(delta.iter()) {
+            *e = (*e - d / vc).clamp(self.params.min_voidage, 1.0);
+        }
+        self.eps_old.copy_from_slice(scratch);
+    }
+
     /// Steps 2–3: ε (into `eps_new`), then K_f and v_s,f from the particles as they are now and
     /// the gas velocity of the last step.
     pub(super) fn sample_particles(&mut self, p: &Particles) {
