@@ -185,6 +185,23 @@ struct Frame {
     basis: String,
 }
 
+impl Frame {
+    /// The times of the resampled base.
+    fn times(&self) -> Vec<f64> {
+        (0..self.n).map(|k| self.t0 + k as f64 * self.dt).collect()
+    }
+
+    /// The burden's stoppages in the run's time (they are judged from the window's start).
+    fn absolute(&self, burden: Option<&Burden>) -> Vec<[f64; 2]> {
+        burden.map_or_else(Vec::new, |b| {
+            b.episodes
+                .iter()
+                .map(|e| [e[0] + self.t0, e[1] + self.t0])
+                .collect()
+        })
+    }
+}
+
 /// Analyses the run in `dir` (its `series.csv`, and its `summary.json` when there is one).
 pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), AnalysisError> {
     let series_path = dir.join("series.csv");
@@ -272,19 +289,12 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         hysteresis: looped,
     };
     let traces = Traces {
-        time: (0..frame.n)
-            .map(|k| frame.t0 + k as f64 * frame.dt)
-            .collect(),
+        time: frame.times(),
         pressure,
         kinetic,
         depth,
         height: on_base("raceway_height"),
-        stoppages: analysis.burden.as_ref().map_or_else(Vec::new, |b| {
-            b.episodes
-                .iter()
-                .map(|e| [e[0] + frame.t0, e[1] + frame.t0])
-                .collect()
-        }),
+        stoppages: frame.absolute(analysis.burden.as_ref()),
         descent: descent.zip(smoothed),
         blast_path,
     };

@@ -72,25 +72,24 @@ pub(super) fn smooth(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) 
     if sigma <= 0.0 {
         return;
     }
-    let mut line = Vec::new();
     for a in 0..3 {
         if n[a] < 2 {
             continue;
         }
         let passes = (2.0 * sigma * sigma / (grid.dx[a] * grid.dx[a])).round() as usize;
         let stride = [1, n[0], n[0] * n[1]][a];
-        for _ in 0..passes {
-            for start in 0..field.len() {
-                // Each line along a starts where the a-index is 0.
-                if !(start / stride).is_multiple_of(n[a]) {
-                    continue;
-                }
-                line.clear();
-                line.extend((0..n[a]).map(|m| field[start + m * stride]));
+        // Every line along a: its first cell is where the a-index is 0.
+        let starts = (0..field.len()).filter(|s| (s / stride).is_multiple_of(n[a]));
+        for start in starts {
+            let at = |m: usize| start + m * stride;
+            for _ in 0..passes {
+                // In place, holding the old value of the cell before.
+                let mut left = field[at(0)];
                 for m in 0..n[a] {
-                    let left = line[m.saturating_sub(1)];
-                    let right = line[(m + 1).min(n[a] - 1)];
-                    field[start + m * stride] = 0.25 * left + 0.5 * line[m] + 0.25 * right;
+                    let here = field[at(m)];
+                    let right = if m + 1 < n[a] { field[at(m + 1)] } else { here };
+                    field[at(m)] = 0.25 * left + 0.5 * here + 0.25 * right;
+                    left = here;
                 }
             }
         }

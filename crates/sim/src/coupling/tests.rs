@@ -72,3 +72,36 @@ fn smoothing_conserves_and_spreads() {
     assert!(f[flat([8, 1, 6], 4, 0, 3)] < 1.0);
     assert!(f[flat([8, 1, 6], 5, 0, 3)] > 0.0);
 }
+
+/// The (¼, ½, ¼) filter by hand: two passes (σ = Δx, variance 2 · Δx²/2) give the binomial
+/// weights (1, 4, 6, 4, 1)/16 around an interior cell, whose variance is σ²; against a wall the
+/// reflected share stays in the line: (10, 5, 1)/16 from the wall cell.
+#[test]
+fn smoothing_by_hand() {
+    let n = [5, 1, 1];
+    let grid = Grid::new(n, [0.0; 3], [0.05, 0.01, 0.01]).unwrap();
+    let mut mid = vec![0.0, 0.0, 1.0, 0.0, 0.0];
+    smooth(&mut mid, n, &grid, 0.01);
+    let binomial = [1.0, 4.0, 6.0, 4.0, 1.0].map(|w| w / 16.0);
+    for (got, want) in mid.iter().zip(binomial) {
+        assert!((got - want).abs() < 1e-15, "{mid:?}");
+    }
+    let variance: f64 = (0..5)
+        .map(|m| (m as f64 - 2.0).powi(2) * 1e-4 * mid[m])
+        .sum();
+    assert!((variance - 1e-4).abs() < 1e-18);
+    let mut wall = vec![1.0, 0.0, 0.0, 0.0, 0.0];
+    smooth(&mut wall, n, &grid, 0.01);
+    for (got, want) in wall
+        .iter()
+        .zip([10.0, 5.0, 1.0, 0.0, 0.0].map(|w| w / 16.0))
+    {
+        assert!((got - want).abs() < 1e-15, "{wall:?}");
+    }
+    // One pass (σ² = Δx²/2) along z leaves a line of one cell along y alone.
+    let n = [1, 1, 3];
+    let grid = Grid::new(n, [0.0; 3], [0.01, 0.01, 0.03]).unwrap();
+    let mut column = vec![0.0, 1.0, 0.0];
+    smooth(&mut column, n, &grid, 0.01 / 2f64.sqrt());
+    assert_eq!(column, vec![0.25, 0.5, 0.25]);
+}
