@@ -13,12 +13,17 @@ code's own clock of its time loop is read: LAMMPS's "Loop time", raceway's `wall
 It prints particle-steps per second of every run, then the median of each and the ratio
 raceway/LAMMPS of the medians; the last line is the ratio alone.
 
+With `--packed`, both start instead from the lattice's bed poured and settled by raceway for
+SETTLE steps (its last particle snapshot: positions, velocities and angular velocities; no
+contact springs, in either code), so that the timed steps are those of a packed bed, where
+every particle touches its neighbours, as in a raceway's bed.
+
 Needs LAMMPS's `lmp` on the PATH (Debian and Ubuntu: `apt-get install lammps`) and a release build
 (`cargo build --release`). With `--threads T`, raceway runs T threads and LAMMPS T MPI ranks
 (`mpirun -np T`), or one rank when T is 1.
 
 usage: tools/compare-lammps.py [--particles N] [--steps S] [--threads T] [--runs R]
-                               [--raceway PATH] [--keep DIR]
+                               [--packed] [--settle SETTLE] [--raceway PATH] [--keep DIR]
 """
 
 import argparse
@@ -28,6 +33,7 @@ import random
 import re
 import shutil
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -47,7 +53,7 @@ HEADROOM = 0.05  # m of box above the top layer
 
 
 def bed(n_wanted, seed=20261223):
-    """The lattice of the start with its velocities, and the box: ((x, v) pairs, box size)."""
+    """The lattice of the start with its velocities, and the box: ((x, v, w) triples, box size)."""
     layers = max(1, round(n_wanted / SIDE**2))
     rng = random.Random(seed)
     spheres = []
@@ -56,7 +62,7 @@ def bed(n_wanted, seed=20261223):
             for i in range(SIDE):
                 x = tuple((c + 0.5) * PITCH for c in (i, j, k))
                 v = tuple(rng.uniform(-0.5, 0.5) for _ in range(3))
-                spheres.append((x, v))
+                spheres.append((x, v, (0.0, 0.0, 0.0)))
     box = (SIDE * PITCH, SIDE * PITCH, layers * PITCH + HEADROOM)
     return spheres, box
 
@@ -78,10 +84,11 @@ def write_lammps(work, spheres, box, steps):
     lines = [f"raceway comparison bed", "", f"{len(spheres)} atoms", "1 atom types", ""]
     lines += [f"0 {box[a]:.9g} {lo}lo {lo}hi" for a, lo in enumerate("xyz")]
     lines += ["", "Atoms # sphere", ""]
-    lines += [f"{i} 1 {DIAMETER} {DENSITY} {x[0]:.9g} {x[1]:.9g} {x[2]:.9g}"
-              for i, (x, _) in enumerate(spheres, 1)]
+    lines += [f"{i} 1 {DIAMETER} {DENSITY} {x[0]:.17g} {x[1]:.17g} {x[2]:.17g}"
+              for i, (x, _, _) in enumerate(spheres, 1)]
     lines += ["", "Velocities", ""]
-    lines += [f"{i} {v[0]:.9g} {v[1]:.9g} {v[2]:.9g} 0 0 0" for i, (_, v) in enumerate(spheres, 1)]
+    lines += [f"{i} {v[0]:.17g} {v[1]:.17g} {v[2]:.17g} {w[0]:.17g} {w[1]:.17g} {w[2]:.17g}"
+              for i, (_, v, w) in enumerate(spheres, 1)]
     (work / "bed.data").write_text("\n".join(lines) + "\n")
     law = lambda k: " ".join(f"{x:.9g}" for x in k) + f" {FRICTION} 1"
     walls = "\n".join(
@@ -105,14 +112,16 @@ run {steps}
 """)
 
 
-def write_raceway(work, spheres, box, steps):
+def write_raceway(work, spheres, box, steps, name="bed.toml", snapshot=False):
     contact = (f"stiffness = {STIFFNESS}\nrestitution = {RESTITUTION}\nfriction = {FRICTION}\n"
                f"stiffness_ratio = {TANGENTIAL_RATIO!r}\n")
     inserts = "".join(
         f"\n[[particles.insert]]\nposition = [{x[0]!r}, {x[1]!r}, {x[2]!r}]\n"
-        f"velocity = [{v[0]!r}, {v[1]!r}, {v[2]!r}]\n" for x, v in spheres)
+        f"velocity = [{v[0]!r}, {v[1]!r}, {v[2]!r}]\n"
+        f"angular_velocity = [{w[0]!r}, {w[1]!r}, {w[2]!r}]\n" for x, v, w in spheres)
     end = steps * DT
-    (work / "bed.toml").write_text(f"""# The comparison bed of tools/compare-lammps.py.
+    shot = f"snapshot_interval = {end!r}\n" if snapshot else ""
+    (work / name).write_text(f"""# The comparison bed of tools/compare-lammps.py.
 [run]
 end_time = {end!r}
 dt = {DT}
@@ -132,7 +141,35 @@ density = {DENSITY}
 {contact}
 [output]
 series_interval = {end / 4!r}
-""")
+{shot}""")
+
+
+def read_snapshot(path):
+    """Centres, velocities and angular velocities of one of raceway's particle snapshots (VTK
+    XML PolyData, raw appended data with UInt64 block headers), in file order."""
+    raw = path.read_bytes()
+    head, _, data = raw.partition(b'<AppendedData encoding="raw">')
+    data = data[data.index(b"_") + 1:]
+    arrays = {}
+    for m in re.finditer(rb'Name="(\w+)" NumberOfComponents="3" format="appended" offset="(\d+)"', head):
+        offset = int(m.group(2))
+        (size,) = struct.unpack_from("<Q", data, offset)
+        flat = struct.unpack_from(f"<{size // 8}d", data, offset + 8)
+        arrays[m.group(1).decode()] = [flat[k:k + 3] for k in range(0, len(flat), 3)]
+    return list(zip(arrays["Points"], arrays["velocity"], arrays["angular_velocity"]))
+
+
+def settle(work, binary, spheres, box, steps):
+    """The lattice poured and settled by raceway for `steps` steps: its last snapshot."""
+    write_raceway(work, spheres, box, steps, name="settle.toml", snapshot=True)
+    run = work / "settle"
+    shutil.rmtree(run, ignore_errors=True)
+    subprocess.run([binary, "run", "settle.toml", "--out", str(run), "--quiet"], cwd=work, check=True)
+    last = sorted((run / "snapshots").glob("particles_*.vtp"))[-1]
+    settled = read_snapshot(last)
+    if len(settled) != len(spheres):
+        sys.exit(f"the settled bed has {len(settled)} particles, not {len(spheres)} ({last})")
+    return settled
 
 
 def lammps_rate(work, threads, n, steps):
@@ -163,6 +200,9 @@ def main():
     ap.add_argument("--steps", type=int, default=10000)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--packed", action="store_true",
+                    help="time a packed bed: the lattice poured and settled first")
+    ap.add_argument("--settle", type=int, default=30000, help="steps of the settling (--packed)")
     ap.add_argument("--raceway", default="target/release/raceway")
     ap.add_argument("--keep", help="write the inputs and outputs here instead of a temporary folder")
     a = ap.parse_args()
@@ -176,10 +216,13 @@ def main():
     work = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="compare-lammps-"))
     work.mkdir(parents=True, exist_ok=True)
     spheres, box = bed(a.particles)
+    if a.packed:
+        spheres = settle(work, binary, spheres, box, a.settle)
     n = len(spheres)
     write_lammps(work, spheres, box, a.steps)
     write_raceway(work, spheres, box, a.steps)
-    print(f"{n} spheres, {a.steps} steps of {DT} s, {a.threads} thread(s), {a.runs} run(s) each, "
+    print(f"{n} spheres{' (packed)' if a.packed else ''}, {a.steps} steps of {DT} s, "
+          f"{a.threads} thread(s), {a.runs} run(s) each, "
           f"in {work}")
     lammps, ours = [], []
     for r in range(a.runs):
