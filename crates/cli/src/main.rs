@@ -474,6 +474,18 @@ fn print_gas(g: &GasSetup, d: &Derived) {
                 t.drag_diameter
             ),
         );
+        let opening = 0.25 * std::f64::consts::PI * t.diameter * t.diameter;
+        line(
+            &format!("tuyere {i} cells"),
+            format!(
+                "the opening ({opening:.6e} m^2) blows into {} cell(s), {:.6e} m^2 of cell face \
+                 ({:.2} times the opening); the cavity's depth depends on the cells across the \
+                 jet: compare cases on one grid (docs/scenario.md, \"Choosing the gas grid\")",
+                t.open_cells,
+                t.open_cell_area,
+                t.open_cell_area / opening
+            ),
+        );
     }
 }
 

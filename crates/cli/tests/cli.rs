@@ -418,6 +418,16 @@ fn check_prints_the_tuyere_numbers() {
         stdout.contains("gas grid        30 x 1 x 60 cells"),
         "{stdout}"
     );
+    // The 8 mm opening, π·0.008²/4 = 5.026548e-5 m², centred on the face between two cells
+    // (z = 0.10 m on 10 mm cells), each 30 mm deep (the slot) by 10 mm on the x- wall:
+    // 6.0e-4 m² in all, 11.94 times the opening.
+    assert!(
+        stdout.contains(
+            "tuyere 0 cells  the opening (5.026548e-5 m^2) blows into 2 cell(s), 6.000000e-4 m^2 \
+             of cell face (11.94 times the opening)"
+        ),
+        "{stdout}"
+    );
     assert!(
         close(check_value(&stdout, "drag diameter"), 0.006),
         "{stdout}"

@@ -114,41 +114,50 @@ fn face_inflow(grid: &Grid, bcs: &BoundaryConditions) -> Inflow {
     inflow
 }
 
+impl Tuyere {
+    /// The cells of its wall that a fitting opening overlaps: their indices along the face's two
+    /// other axes (in axis order) and each one's share of the opening's area (the shares sum
+    /// to 1).
+    pub fn open_cells(&self, grid: &Grid) -> Vec<(usize, usize, f64)> {
+        let (b, c) = other_axes(self.face.axis());
+        let r = 0.5 * self.diameter;
+        let mut open = Vec::new();
+        let mut total = 0.0;
+        for jc in 0..grid.n[c] {
+            for jb in 0..grid.n[b] {
+                let x0 = grid.min[b] + jb as f64 * grid.dx[b];
+                let y0 = grid.min[c] + jc as f64 * grid.dx[c];
+                let area = disc_rect_area(
+                    (self.center[b], self.center[c]),
+                    r,
+                    (x0, x0 + grid.dx[b]),
+                    (y0, y0 + grid.dx[c]),
+                );
+                if area > 0.0 {
+                    open.push((jb, jc, area));
+                    total += area;
+                }
+            }
+        }
+        for o in &mut open {
+            o.2 /= total;
+        }
+        open
+    }
+}
+
 /// The face cells a fitting tuyere opens, each with its share of the opening's area, and the
 /// cell in front of its centre.
 fn tuyere_setup(grid: &Grid, t: &Tuyere) -> TuyereSetup {
     let (f, n) = (t.face, grid.n);
     let a = f.axis();
-    let (b, c) = other_axes(a);
-    let r = 0.5 * t.diameter;
-    let mut open = Vec::new();
-    let mut total = 0.0;
-    for jc in 0..n[c] {
-        for jb in 0..n[b] {
-            let x0 = grid.min[b] + jb as f64 * grid.dx[b];
-            let y0 = grid.min[c] + jc as f64 * grid.dx[c];
-            let area = disc_rect_area(
-                (t.center[b], t.center[c]),
-                r,
-                (x0, x0 + grid.dx[b]),
-                (y0, y0 + grid.dx[c]),
-            );
-            if area > 0.0 {
-                open.push((jb, jc, area));
-                total += area;
-            }
-        }
-    }
-    for o in &mut open {
-        o.2 /= total;
-    }
     let mut front = grid.cell_containing(t.center);
     front[a] = if f.is_max() { n[a] - 1 } else { 0 };
     TuyereSetup {
         face: f,
         flow: t.flow(),
         ramp: t.ramp.clone(),
-        open,
+        open: t.open_cells(grid),
         front,
     }
 }

@@ -75,6 +75,13 @@ pub struct TuyereNumbers {
     pub drag_diameter: f64,
     /// When this tuyere is at full blast, s.
     pub full_blast: f64,
+    /// How many cells of its wall the opening overlaps, and their face area, m²: the grid
+    /// carries the jet over that area, which sets how the cavity's depth depends on the grid
+    /// (docs/scenario.md, "Choosing the gas grid"). Absent from summaries written before.
+    #[serde(default)]
+    pub open_cells: usize,
+    #[serde(default)]
+    pub open_cell_area: f64,
 }
 
 /// The numbers of each tuyere of `g`.
@@ -89,6 +96,9 @@ fn tuyere_numbers(sc: &Scenario, g: &GasSetup) -> Vec<TuyereNumbers> {
         .iter()
         .map(|t| {
             let flow = t.flow();
+            let a = t.face.axis();
+            let face_of_cell: f64 = (0..3).filter(|&d| d != a).map(|d| g.grid.dx[d]).product();
+            let open_cells = t.open_cells(&g.grid).len();
             TuyereNumbers {
                 face: t.face.to_string(),
                 center: t.center,
@@ -102,6 +112,8 @@ fn tuyere_numbers(sc: &Scenario, g: &GasSetup) -> Vec<TuyereNumbers> {
                 dem_diameter: sc.particles.diameter,
                 drag_diameter: g.drag_diameter,
                 full_blast: t.ramp.first_full(),
+                open_cells,
+                open_cell_area: open_cells as f64 * face_of_cell,
             }
         })
         .collect()

@@ -207,6 +207,29 @@ fn opening_shares() {
     assert!(s.tuyeres[0].open.len() > 4);
 }
 
+/// The cells an opening overlaps, by hand: a 6 mm disc centred in a 10 mm cell lies in that
+/// cell alone; centred on the face between two cells, half in each; 12 mm wide on a cell's
+/// corner, a quarter in each of four.
+#[test]
+fn the_cells_an_opening_overlaps() {
+    let grid = Grid::new([15, 1, 45], [0.0; 3], [0.15, 0.02, 0.45]).unwrap();
+    let centred = tuyere(BoxFace::XMin, [0.0, 0.01, 0.055], 0.006, Ramp::default());
+    assert_eq!(centred.open_cells(&grid), vec![(0, 5, 1.0)]);
+    let on_face = tuyere(BoxFace::XMin, [0.0, 0.01, 0.05], 0.006, Ramp::default());
+    let cells = on_face.open_cells(&grid);
+    assert_eq!(
+        cells.iter().map(|c| (c.0, c.1)).collect::<Vec<_>>(),
+        [(0, 4), (0, 5)]
+    );
+    assert!(cells.iter().all(|c| (c.2 - 0.5).abs() < 1e-9), "{cells:?}");
+    let grid = Grid::new([3, 4, 4], [0.0; 3], [0.03, 0.04, 0.04]).unwrap();
+    let corner = tuyere(BoxFace::XMax, [0.03, 0.02, 0.02], 0.012, Ramp::default());
+    let cells = corner.open_cells(&grid);
+    let at: Vec<_> = cells.iter().map(|c| (c.0, c.1)).collect();
+    assert_eq!(at, [(1, 1), (2, 1), (1, 2), (2, 2)]);
+    assert!(cells.iter().all(|c| (c.2 - 0.25).abs() < 1e-9), "{cells:?}");
+}
+
 /// A solver as built passes its check; one whose pressure field belongs to another grid, or
 /// whose tuyere points off the grid, is refused.
 #[test]
