@@ -63,11 +63,7 @@ def main():
         study, t0, t1 = rest.rsplit(":", 2)
         h, mean, std = [], [], []
         for size, d in cases(study, a.length):
-            snaps = d / "snapshots"
-            found = particle_depth.re.findall(r'timestep="([^"]+)".*?file="([^"]+)"',
-                                              (snaps / "particles.pvd").read_text())
-            got = [1e3 * particle_depth.depth(snaps / f, pd_args) for t, f in found
-                   if float(t0) - 1e-6 <= float(t) <= float(t1) + 1e-6]
+            got = particle_depth.depths(d, float(t0), float(t1), pd_args)
             h.append(size)
             mean.append(np.mean(got))
             std.append(np.std(got, ddof=1))

@@ -68,6 +68,14 @@ def depth(path, a):
     return a.length
 
 
+def depths(run, t0, t1, a):
+    """The depth at every particle snapshot of `run` in [t0, t1], mm."""
+    snaps = Path(run) / "snapshots"
+    found = re.findall(r'timestep="([^"]+)".*?file="([^"]+)"', (snaps / "particles.pvd").read_text())
+    chosen = [f for t, f in found if t0 - 1e-6 <= float(t) <= t1 + 1e-6]
+    return np.array([depth(snaps / f, a) for f in chosen]) * 1e3
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("t0", type=float)
@@ -81,10 +89,7 @@ def main():
     ap.add_argument("--length", type=float, default=0.15, help="the box's length along x, m")
     a = ap.parse_args()
     for run in a.runs:
-        snaps = Path(run) / "snapshots"
-        found = re.findall(r'timestep="([^"]+)".*?file="([^"]+)"', (snaps / "particles.pvd").read_text())
-        chosen = [f for t, f in found if a.t0 - 1e-6 <= float(t) <= a.t1 + 1e-6]
-        d = np.array([depth(snaps / f, a) for f in chosen]) * 1e3
+        d = depths(run, a.t0, a.t1, a)
         spread = d.std(ddof=1) if len(d) > 1 else float("nan")
         each = " ".join(f"{v:.0f}" for v in d)
         print(f"{Path(run).name}: {len(d)} snapshots, depth {d.mean():.1f} ± {spread:.1f} mm ({each})")

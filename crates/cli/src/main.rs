@@ -474,7 +474,7 @@ fn print_gas(g: &GasSetup, d: &Derived) {
                 t.drag_diameter
             ),
         );
-        let opening = 0.25 * std::f64::consts::PI * t.diameter * t.diameter;
+        let opening = gas::tuyere_flow(t.blast_volume, t.temperature, t.diameter).area;
         line(
             &format!("tuyere {i} cells"),
             format!(
