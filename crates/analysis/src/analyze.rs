@@ -80,6 +80,9 @@ pub struct Raceway {
     pub depth_std: f64,
     pub height_mean: f64,
     pub height_std: f64,
+    /// The height as a signal: a roof that rises and falls over seconds shows as a long-term
+    /// part. Reported, not judged: the verdict weighs the pressure and the burden.
+    pub height: SignalStats,
     pub volume_mean: f64,
     pub volume_std: f64,
     /// Fraction of samples with an open cavity.
@@ -222,7 +225,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         .ok_or_else(|| AnalysisError::input(&series_path, "no `kinetic_energy` column"))?;
     let kinetic = trace(&ke, &frame);
     let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
-    let raceway = raceway_stats(&on_base, tuyere.as_ref());
+    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame);
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
     let BurdenMotion {
@@ -597,6 +600,7 @@ fn long_term_evidence(s: &SignalStats) -> (f64, f64) {
 fn raceway_stats(
     on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
     tuyere: Option<&Tuyere>,
+    f: &Frame,
 ) -> Option<Raceway> {
     let depth = on_base("raceway_depth")?;
     let height = on_base("raceway_height")?;
@@ -611,6 +615,7 @@ fn raceway_stats(
         depth_std: ds,
         height_mean: hm,
         height_std: hs,
+        height: stats(&trace(&height, f), f),
         volume_mean: vm,
         volume_std: vs,
         open_fraction: open,

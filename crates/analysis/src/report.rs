@@ -239,6 +239,28 @@ fn raceway(a: &Analysis) -> String {
     let rows = [
         ("Depth (mm)", pm(r.depth_mean, r.depth_std, 1e3)),
         ("Height (mm)", pm(r.height_mean, r.height_std, 1e3)),
+        (
+            "Roof's long-term swing (mm)",
+            num(1e3 * r.height.long_term_std),
+        ),
+        (
+            "Its share of the height's variance",
+            pct(Some(r.height.long_term_share)),
+        ),
+        (
+            "Roof's strongest period (s)",
+            r.height
+                .dominant_periods
+                .first()
+                .map_or_else(|| NONE.to_owned(), |p| num(*p)),
+        ),
+        (
+            "Roof's autocorrelation peak: lag (s), value",
+            r.height.autocorrelation_peak.map_or_else(
+                || NONE.to_owned(),
+                |[lag, v]| format!("{}, {}", num(lag), num(v)),
+            ),
+        ),
         ("Volume (cm³)", pm(r.volume_mean, r.volume_std, 1e6)),
         ("Open in", pct(Some(r.open_fraction))),
         (

@@ -35,6 +35,13 @@ pub struct CaseResult {
     /// The mean depth's change over the window (first third to last, over the mean): a case
     /// beyond `settle_change` has not settled.
     pub depth_change: Option<f64>,
+    /// The burden's stoppages and the share of the window it stood stopped; `null` where they
+    /// were not judged.
+    pub stoppages: Option<usize>,
+    pub stopped_fraction: Option<f64>,
+    /// The standard deviation of the raceway height's long-term part, m: how far the roof
+    /// rises and falls over seconds.
+    pub height_long_term_std: Option<f64>,
 }
 
 impl CaseResult {
@@ -49,6 +56,9 @@ impl CaseResult {
             blast_power: a.energy.as_ref().map(|e| e.blast_energy / length),
             depth_mean: a.raceway.as_ref().map(|r| r.depth_mean),
             depth_change: a.depth_change,
+            stoppages: a.burden.as_ref().map(|b| b.stoppages),
+            stopped_fraction: a.burden.as_ref().map(|b| b.stopped_fraction),
+            height_long_term_std: a.raceway.as_ref().map(|r| r.height.long_term_std),
         }
     }
 }
@@ -68,7 +78,7 @@ pub struct Case {
 }
 
 /// The columns of `sweep.csv` after `case` and the axis keys.
-pub const RESULT_COLUMNS: [&str; 9] = [
+pub const RESULT_COLUMNS: [&str; 12] = [
     "status",
     "verdict",
     "long_term_share",
@@ -78,6 +88,9 @@ pub const RESULT_COLUMNS: [&str; 9] = [
     "depth_mean",
     "blast_power",
     "depth_change",
+    "stoppages",
+    "stopped_fraction",
+    "height_long_term_std",
 ];
 
 /// The text of `sweep.csv`: `case`, one column per axis key, then [`RESULT_COLUMNS`]; empty
@@ -102,7 +115,7 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
         let r = c.result.as_ref();
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{}",
             c.status,
             r.map_or(String::new(), |r| r.verdict.to_string()),
             num(r.and_then(|r| r.long_term_share)),
@@ -112,6 +125,10 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
             num(r.and_then(|r| r.depth_mean)),
             num(r.and_then(|r| r.blast_power)),
             num(r.and_then(|r| r.depth_change)),
+            r.and_then(|r| r.stoppages)
+                .map_or(String::new(), |n| n.to_string()),
+            num(r.and_then(|r| r.stopped_fraction)),
+            num(r.and_then(|r| r.height_long_term_std)),
         );
     }
     out
@@ -137,6 +154,9 @@ mod tests {
             blast_power: Some(power),
             depth_mean: Some(0.05),
             depth_change: Some(0.02),
+            stoppages: Some(2),
+            stopped_fraction: Some(0.25),
+            height_long_term_std: Some(0.004),
         }
     }
 
@@ -238,6 +258,9 @@ mod tests {
                     blast_power: Some(6.0),
                     depth_mean: Some(0.1),
                     depth_change: Some(0.12),
+                    stoppages: None,
+                    stopped_fraction: None,
+                    height_long_term_std: Some(0.0035),
                 }),
                 error: None,
             },
@@ -255,12 +278,12 @@ mod tests {
             lines[0],
             "case,gas.inlet.0.diameter,status,verdict,long_term_share,\
              pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power,\
-             depth_change"
+             depth_change,stoppages,stopped_fraction,height_long_term_std"
         );
         assert_eq!(
             lines[1],
-            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12"
+            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035"
         );
-        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,");
+        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,,,,");
     }
 }

@@ -193,6 +193,60 @@ fn a_burden_standing_still_has_no_stoppages_to_judge() {
     assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(3));
 }
 
+/// Rewrites the `raceway_height` column of `dir`'s series as 0.05 m plus `amplitude` times
+/// cos 2π·`frequency`·(t − 2 s), a roof that rises and falls about the window's middle.
+fn cycling_roof(dir: &Path, amplitude: f64, frequency: f64) {
+    let path = dir.join("series.csv");
+    let text = fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap();
+    let column = head.split(',').position(|c| c == "raceway_height").unwrap();
+    let mut out = format!("{head}\n");
+    for line in lines {
+        let mut fields: Vec<String> = line.split(',').map(str::to_owned).collect();
+        let t: f64 = fields[0].parse().unwrap();
+        let phase = 2.0 * std::f64::consts::PI * frequency * (t - 2.0);
+        fields[column] = format!("{}", 0.05 + amplitude * phase.cos());
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    fs::write(&path, out).unwrap();
+}
+
+/// The roof's rise and fall is measured as a signal and reported, not judged. Over the window
+/// 1–3 s a cosine about t = 2 s has no linear part and a mean of zero over its four whole
+/// periods, so the detrended height is the swing itself: its long-term part (2 Hz, below the
+/// cutoff of 8.754 Hz) has the standard deviation A/√2, and the autocorrelation's first peak is
+/// at the period, 0.5 s. A constant height has none.
+#[test]
+fn a_cycling_roof_is_measured_and_not_judged() {
+    let dir = scratch("analyze-roof");
+    synthetic_run(&dir, 20.0, 150.0, &[]);
+    assert_verdict(&dir, &[], "stable");
+    let h = &analysis(&dir)["raceway"]["height"];
+    assert!(h["long_term_std"].as_f64().unwrap() < 1e-12, "{h}");
+    cycling_roof(&dir, 0.01, 2.0);
+    assert_verdict(&dir, &[], "stable");
+    let a = analysis(&dir);
+    let h = &a["raceway"]["height"];
+    let swing = h["long_term_std"].as_f64().unwrap();
+    assert!((swing - 0.01 / 2f64.sqrt()).abs() < 0.01 * 0.00707, "{h}");
+    let share = h["long_term_share"].as_f64().unwrap();
+    assert!(share > 0.99, "{h}");
+    // The autocorrelation is the biased estimate, (1 − τ/2 s)·cos 4πτ for this swing, whose
+    // first peak lies a little before the period (0.496 s), at about 0.75.
+    let lag = h["autocorrelation_peak"][0].as_f64().unwrap();
+    assert!((lag - 0.5).abs() < 0.01, "{h}");
+    // Welch's segments are 1 s long, so 2 Hz falls on a bin: the period is 0.5 s.
+    let period = h["dominant_periods"][0].as_f64().unwrap();
+    assert!((period - 0.5).abs() < 0.01, "{h}");
+    let report = fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        report.contains("long-term swing (mm)</td><td>7.073"),
+        "{report}"
+    );
+}
+
 /// Without a summary the quantities that need the scenario are null and the window is the
 /// whole series.
 #[test]

@@ -77,6 +77,9 @@ fn case_table(axes: &[Axis], cases: &[Case]) -> String {
         "Blast power (W)",
         "Depth (mm)",
         "Depth change",
+        "Stoppages",
+        "Stopped",
+        "Roof's long-term swing (mm)",
         "Note",
     ]);
     let rows: Vec<Vec<String>> = cases.iter().map(|c| row(axes, c)).collect();
@@ -109,6 +112,10 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
         opt(r.and_then(|r| r.depth_mean), 1e3),
         r.and_then(|r| r.depth_change)
             .map_or_else(|| NONE.to_owned(), |c| format!("{:+.1}%", 100.0 * c)),
+        r.and_then(|r| r.stoppages)
+            .map_or_else(|| NONE.to_owned(), |n| n.to_string()),
+        pct(r.and_then(|r| r.stopped_fraction)),
+        opt(r.and_then(|r| r.height_long_term_std), 1e3),
     ]);
     let note = c.error.as_deref().map_or_else(String::new, |e| {
         format!("<span class=\"note\">{}</span>", escape(e))
