@@ -12,12 +12,14 @@ use crate::error::AnalysisError;
 use crate::plots::colour::{colour_bar, series, viridis};
 use crate::plots::{
     legend, mesh_style, render, span, stroke_key, tick, title_font, DrawResult, Figure, Picture,
+    FONT,
 };
 use crate::verdict::Verdict;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::ops::Range;
 use std::path::Path;
 
@@ -285,9 +287,27 @@ struct RegimeMap {
     x: Scale,
     y: Option<Scale>,
     labels: [String; 2],
-    /// Position, shape, colour.
-    points: Vec<((f64, f64), Shape, RGBColor)>,
+    /// Position, shape, colour, and the verdict's evidence written beside the marker.
+    points: Vec<((f64, f64), Shape, RGBColor, String)>,
     note: Option<String>,
+}
+
+/// What the verdict weighed, to write under a case's marker: the pressure's long-term share and
+/// the share of the window the burden stood stopped, where the case has them. The colour shows
+/// only the first, and a furnace's verdict often rests on the second.
+fn evidence(c: &Case) -> String {
+    let Some(r) = &c.result else {
+        return String::new();
+    };
+    let share = r.long_term_share.map(|s| format!("share {s:.2}"));
+    let stopped = r
+        .stopped_fraction
+        .map(|f| format!("stopped {:.0}%", 100.0 * f));
+    share
+        .into_iter()
+        .chain(stopped)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, AnalysisError> {
@@ -308,7 +328,7 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
                 Shape::Pending => PENDING,
                 _ => share.map_or(NO_SHARE, viridis),
             };
-            Some(((px, py), shape, colour))
+            Some(((px, py), shape, colour, evidence(c)))
         })
         .collect();
     let hidden: Vec<&str> = axes.iter().skip(2).map(|a| a.key.as_str()).collect();
@@ -326,7 +346,8 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
     let caption =
         format!(
         "Regime map: each case at its {}, shaped by its verdict and coloured by its pressure's \
-         long-term share (grey without a probe or a result){}.",
+         long-term share (grey without a probe or a result), with that share and the share of \
+         the window the burden stood stopped written under it{}.",
         if y.is_some() { "values of the first two axes" } else { "value of the axis" },
         note.as_ref().map_or_else(String::new, |n| format!("; {n}"))
     );
@@ -388,6 +409,16 @@ impl Picture for RegimeMap {
             let mine: Vec<((f64, f64), RGBColor)> = mine.iter().map(|p| (p.0, p.2)).collect();
             shape.draw(&mut chart, &mine, true)?;
         }
+        let ink = BLACK.mix(0.8);
+        let font = TextStyle::from((FONT, 15).into_font())
+            .color(&ink)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        chart.draw_series(
+            self.points
+                .iter()
+                .filter(|p| !p.3.is_empty())
+                .map(|p| EmptyElement::at(p.0) + Text::new(p.3.clone(), (0, 16), font.clone())),
+        )?;
         legend(&mut chart)?;
         colour_bar(&bar, 0.0, 1.0, "Long-term share of pressure variance")
     }
@@ -544,5 +575,18 @@ mod tests {
         assert_eq!(lin, Scale::Linear);
         assert_eq!(lin.range([2.0, 2.0].into_iter()), 1.8..2.2);
         assert_eq!(Scale::Log.position(-1.0), None);
+    }
+
+    #[test]
+    fn markers_name_the_verdicts_evidence() {
+        let (_, mut cases) = super::super::tests::sample();
+        // The sample's results: share 0.3 and stopped 25%; none without a probe; none failed.
+        assert_eq!(evidence(&cases[1]), "share 0.30, stopped 25%");
+        assert_eq!(evidence(&cases[0]), "stopped 25%");
+        assert_eq!(evidence(&cases[5]), "");
+        if let Some(r) = cases[2].result.as_mut() {
+            r.stopped_fraction = None;
+        }
+        assert_eq!(evidence(&cases[2]), "share 0.60");
     }
 }
