@@ -103,9 +103,18 @@ pub struct Energy {
     pub dissipated_energy: f64,
 }
 
+/// The version of `analysis.json`'s contents, raised whenever they gain a field, so that a sweep
+/// writes a case's outputs again rather than keep a file without it.
+pub const FORMAT: u32 = 2;
+
+/// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
+const ROUNDING: f64 = 1e-12;
+
 /// Everything `analysis.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
+    /// [`FORMAT`].
+    pub format: u32,
     pub run: String,
     pub scenario: Option<String>,
     /// [t0, t1], s.
@@ -263,6 +272,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         .map(|p| long_term_correlation(p, &kinetic, &frame));
     let (blast_path, looped) = blast_schedule(&series);
     let analysis = Analysis {
+        format: FORMAT,
         run: dir.display().to_string(),
         scenario: info.as_ref().and_then(|i| i.name.clone()),
         window: [frame.t0, t1],
@@ -573,6 +583,18 @@ fn segment(f: &Frame) -> usize {
 
 fn stats(t: &Trace, f: &Frame) -> SignalStats {
     let (mean, std) = mean_std(&t.raw);
+    if std <= ROUNDING * mean.abs() {
+        // Detrending leaves rounding, which the split would count as all long-term.
+        return SignalStats {
+            mean,
+            std,
+            long_term_share: 0.0,
+            long_term_std: 0.0,
+            short_term_std: 0.0,
+            dominant_periods: Vec::new(),
+            autocorrelation_peak: None,
+        };
+    }
     let d = detrend(&t.raw);
     let parts = split(&d, f.dt, f.cutoff);
     SignalStats {

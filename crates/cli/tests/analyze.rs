@@ -216,15 +216,17 @@ fn cycling_roof(dir: &Path, amplitude: f64, frequency: f64) {
 /// The roof's rise and fall is measured as a signal and reported, not judged. Over the window
 /// 1–3 s a cosine about t = 2 s has no linear part and a mean of zero over its four whole
 /// periods, so the detrended height is the swing itself: its long-term part (2 Hz, below the
-/// cutoff of 8.754 Hz) has the standard deviation A/√2, and the autocorrelation's first peak is
-/// at the period, 0.5 s. A constant height has none.
+/// cutoff of 8.754 Hz) has the standard deviation A/√2 (7.0711 mm; the window's 2,001 samples,
+/// both ends included, give 7.0728), and the autocorrelation's first peak is near the period,
+/// 0.5 s. A constant height has no swing and no long-term share.
 #[test]
 fn a_cycling_roof_is_measured_and_not_judged() {
     let dir = scratch("analyze-roof");
     synthetic_run(&dir, 20.0, 150.0, &[]);
     assert_verdict(&dir, &[], "stable");
     let h = &analysis(&dir)["raceway"]["height"];
-    assert!(h["long_term_std"].as_f64().unwrap() < 1e-12, "{h}");
+    assert_eq!(h["long_term_std"].as_f64(), Some(0.0), "{h}");
+    assert_eq!(h["long_term_share"].as_f64(), Some(0.0), "{h}");
     cycling_roof(&dir, 0.01, 2.0);
     assert_verdict(&dir, &[], "stable");
     let a = analysis(&dir);
@@ -236,7 +238,9 @@ fn a_cycling_roof_is_measured_and_not_judged() {
     // The autocorrelation is the biased estimate, (1 − τ/2 s)·cos 4πτ for this swing, whose
     // first peak lies a little before the period (0.496 s), at about 0.75.
     let lag = h["autocorrelation_peak"][0].as_f64().unwrap();
-    assert!((lag - 0.5).abs() < 0.01, "{h}");
+    assert!((lag - 0.496).abs() < 0.005, "{h}");
+    let peak = h["autocorrelation_peak"][1].as_f64().unwrap();
+    assert!((peak - 0.75).abs() < 0.01, "{h}");
     // Welch's segments are 1 s long, so 2 Hz falls on a bin: the period is 0.5 s.
     let period = h["dominant_periods"][0].as_f64().unwrap();
     assert!((period - 0.5).abs() < 0.01, "{h}");
@@ -245,6 +249,38 @@ fn a_cycling_roof_is_measured_and_not_judged() {
         report.contains("long-term swing (mm)</td><td>7.073"),
         "{report}"
     );
+
+    // A rise of 20 mm/s and a 20 Hz flutter of 4 mm amplitude on top: the line is removed
+    // before the split and the flutter lies above the cutoff, so the swing stays A/√2 and the
+    // flutter is the short-term part, 4/√2 mm; the share is 0.01²/(0.01² + 0.004²) = 0.862.
+    let path = dir.join("series.csv");
+    let text = fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap();
+    let column = head.split(',').position(|c| c == "raceway_height").unwrap();
+    let mut out = format!("{head}\n");
+    for line in lines {
+        let mut fields: Vec<String> = line.split(',').map(str::to_owned).collect();
+        let t: f64 = fields[0].parse().unwrap();
+        let h: f64 = fields[column].parse().unwrap();
+        let flutter = 0.004 * (2.0 * std::f64::consts::PI * 20.0 * (t - 2.0)).cos();
+        fields[column] = format!("{}", h + 0.02 * t + flutter);
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    fs::write(&path, out).unwrap();
+    assert_verdict(&dir, &[], "stable");
+    let a = analysis(&dir);
+    let h = &a["raceway"]["height"];
+    let swing = h["long_term_std"].as_f64().unwrap();
+    assert!((swing - 0.0070728).abs() < 0.01 * 0.00707, "{h}");
+    let flutter = h["short_term_std"].as_f64().unwrap();
+    assert!(
+        (flutter - 0.004 / 2f64.sqrt()).abs() < 0.02 * 0.00283,
+        "{h}"
+    );
+    let share = h["long_term_share"].as_f64().unwrap();
+    assert!((share - 0.862).abs() < 0.005, "{h}");
 }
 
 /// Without a summary the quantities that need the scenario are null and the window is the

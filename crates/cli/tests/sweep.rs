@@ -243,6 +243,23 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
             c.display()
         );
     }
+
+    // An analysis.json of an earlier format (without the field `format`) is written anew.
+    let path = cases[0].join("analysis.json");
+    let mut old: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+    let format = old["format"].clone();
+    assert!(format.as_u64().is_some(), "{old}");
+    old.as_object_mut().unwrap().remove("format");
+    fs::write(&path, old.to_string()).unwrap();
+    let out = raceway(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let new: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(new["format"], format);
 }
 
 /// The page shows a started case as running, not pending, while it runs; a signal to the sweep

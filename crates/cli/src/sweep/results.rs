@@ -65,11 +65,15 @@ pub fn analyse(dir: &Path, opts: &Options, fresh: bool) -> Result<CaseResult, St
     Ok(CaseResult::of(&a))
 }
 
-/// True unless `analysis.json` exists with the window, the cutoff and the thresholds of `a`.
+/// True unless `analysis.json` exists in this build's format, with the window, the cutoff and
+/// the thresholds of `a`.
 fn stale(dir: &Path, a: &Analysis) -> bool {
     let Some(on_disk) = read_json(&dir.join("analysis.json")) else {
         return true;
     };
+    if on_disk["format"].as_u64() != Some(u64::from(a.format)) {
+        return true;
+    }
     let near = |have: &serde_json::Value, want: f64| {
         have.as_f64()
             .is_some_and(|h| (h - want).abs() <= 1e-9 * want.abs().max(1.0))
