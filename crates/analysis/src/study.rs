@@ -42,6 +42,9 @@ pub struct CaseResult {
     /// The standard deviation of the raceway height's long-term part, m: how far the roof
     /// rises and falls over seconds.
     pub height_long_term_std: Option<f64>,
+    /// Particle diameters the burden's mean descent carried it over the window; below
+    /// `min_travel` its stoppages are not judged.
+    pub burden_travel: Option<f64>,
 }
 
 impl CaseResult {
@@ -59,6 +62,7 @@ impl CaseResult {
             stoppages: a.burden.as_ref().map(|b| b.stoppages),
             stopped_fraction: a.burden.as_ref().map(|b| b.stopped_fraction),
             height_long_term_std: a.raceway.as_ref().map(|r| r.height.long_term_std),
+            burden_travel: a.burden_travel,
         }
     }
 }
@@ -157,6 +161,7 @@ mod tests {
             stoppages: Some(2),
             stopped_fraction: Some(0.25),
             height_long_term_std: Some(0.004),
+            burden_travel: Some(3.0),
         }
     }
 
@@ -261,6 +266,7 @@ mod tests {
                     stoppages: None,
                     stopped_fraction: None,
                     height_long_term_std: Some(0.0035),
+                    burden_travel: None,
                 }),
                 error: None,
             },

@@ -39,6 +39,12 @@ fn legend_room(range: Range<f64>) -> Range<f64> {
     range.start..(range.end + 0.3 * (range.end - range.start))
 }
 
+/// `range` extended downwards by 10%: room under the lowest cases for the two lines written
+/// under each marker.
+fn label_room(range: Range<f64>) -> Range<f64> {
+    (range.start - 0.1 * (range.end - range.start))..range.end
+}
+
 /// How values are placed along a chart axis.
 #[derive(Debug, Clone, PartialEq)]
 enum Scale {
@@ -287,27 +293,29 @@ struct RegimeMap {
     x: Scale,
     y: Option<Scale>,
     labels: [String; 2],
-    /// Position, shape, colour, and the verdict's evidence written beside the marker.
-    points: Vec<((f64, f64), Shape, RGBColor, String)>,
+    /// Position, shape, colour, and the verdict's evidence written under the marker.
+    points: Vec<((f64, f64), Shape, RGBColor, Vec<String>)>,
     note: Option<String>,
 }
 
-/// What the verdict weighed, to write under a case's marker: the pressure's long-term share and
-/// the share of the window the burden stood stopped, where the case has them. The colour shows
-/// only the first, and a furnace's verdict often rests on the second.
-fn evidence(c: &Case) -> String {
+/// What the verdict weighed, to write under a case's marker, a line each: the pressure's
+/// long-term share, and the share of the window the burden stood stopped, or where its stoppages
+/// were not judged whether it stood still or rose (by less or more than a particle diameter over
+/// the window). The colour shows only the first, and a furnace's verdict often rests on the
+/// second.
+fn evidence(c: &Case) -> Vec<String> {
     let Some(r) = &c.result else {
-        return String::new();
+        return Vec::new();
     };
     let share = r.long_term_share.map(|s| format!("share {s:.2}"));
-    let stopped = r
-        .stopped_fraction
-        .map(|f| format!("stopped {:.0}%", 100.0 * f));
-    share
-        .into_iter()
-        .chain(stopped)
-        .collect::<Vec<_>>()
-        .join(", ")
+    let burden = match (r.stopped_fraction, r.burden_travel) {
+        (Some(f), _) => Some(format!("stopped {:.0}%", 100.0 * f)),
+        (None, Some(t)) if t.abs() < 1.0 => Some("burden still".to_owned()),
+        (None, Some(t)) if t < 0.0 => Some("burden rose".to_owned()),
+        (None, Some(t)) => Some(format!("burden moved {t:.1} d")),
+        (None, None) => None,
+    };
+    share.into_iter().chain(burden).collect()
 }
 
 fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, AnalysisError> {
@@ -346,8 +354,9 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
     let caption =
         format!(
         "Regime map: each case at its {}, shaped by its verdict and coloured by its pressure's \
-         long-term share (grey without a probe or a result), with that share and the share of \
-         the window the burden stood stopped written under it{}.",
+         long-term share (grey without a probe or a result), with that share written under it and \
+         the share of the window the burden stood stopped (or, where the burden moved too little \
+         for its stoppages to be judged, whether it stood still or rose){}.",
         if y.is_some() { "values of the first two axes" } else { "value of the axis" },
         note.as_ref().map_or_else(String::new, |n| format!("; {n}"))
     );
@@ -378,7 +387,7 @@ impl Picture for RegimeMap {
         };
         let xr = self.x.range(self.points.iter().map(|p| p.0 .0));
         let yr = match &self.y {
-            Some(s) => s.range(self.points.iter().map(|p| p.0 .1)),
+            Some(s) => label_room(s.range(self.points.iter().map(|p| p.0 .1))),
             None => -1.0..1.0,
         };
         let yr = legend_room(yr);
@@ -410,15 +419,16 @@ impl Picture for RegimeMap {
             shape.draw(&mut chart, &mine, true)?;
         }
         let ink = BLACK.mix(0.8);
-        let font = TextStyle::from((FONT, 15).into_font())
+        let font = TextStyle::from((FONT, 14).into_font())
             .color(&ink)
             .pos(Pos::new(HPos::Center, VPos::Top));
-        chart.draw_series(
-            self.points
-                .iter()
-                .filter(|p| !p.3.is_empty())
-                .map(|p| EmptyElement::at(p.0) + Text::new(p.3.clone(), (0, 16), font.clone())),
-        )?;
+        let lines = self.points.iter().flat_map(|p| {
+            (p.3.iter().enumerate()).map(|(k, line)| {
+                let below = (16 + 17 * k) as i32;
+                EmptyElement::at(p.0) + Text::new(line.clone(), (0, below), font.clone())
+            })
+        });
+        chart.draw_series(lines)?;
         legend(&mut chart)?;
         colour_bar(&bar, 0.0, 1.0, "Long-term share of pressure variance")
     }
@@ -581,12 +591,18 @@ mod tests {
     fn markers_name_the_verdicts_evidence() {
         let (_, mut cases) = super::super::tests::sample();
         // The sample's results: share 0.3 and stopped 25%; none without a probe; none failed.
-        assert_eq!(evidence(&cases[1]), "share 0.30, stopped 25%");
-        assert_eq!(evidence(&cases[0]), "stopped 25%");
-        assert_eq!(evidence(&cases[5]), "");
-        if let Some(r) = cases[2].result.as_mut() {
-            r.stopped_fraction = None;
-        }
-        assert_eq!(evidence(&cases[2]), "share 0.60");
+        assert_eq!(evidence(&cases[1]), ["share 0.30", "stopped 25%"]);
+        assert_eq!(evidence(&cases[0]), ["stopped 25%"]);
+        assert!(evidence(&cases[5]).is_empty());
+        let mut travel = |t: Option<f64>| {
+            let r = cases[2].result.as_mut().unwrap();
+            (r.stopped_fraction, r.burden_travel) = (None, t);
+            evidence(&cases[2])
+        };
+        assert_eq!(travel(Some(0.05)), ["share 0.60", "burden still"]);
+        assert_eq!(travel(Some(-0.9)), ["share 0.60", "burden still"]);
+        assert_eq!(travel(Some(-25.0)), ["share 0.60", "burden rose"]);
+        assert_eq!(travel(Some(3.0)), ["share 0.60", "burden moved 3.0 d"]);
+        assert_eq!(travel(None), ["share 0.60"]);
     }
 }
