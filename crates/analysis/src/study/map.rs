@@ -289,12 +289,20 @@ const NO_SHARE: RGBColor = RGBColor(170, 170, 170);
 const FAILED: RGBColor = RGBColor(200, 30, 30);
 const PENDING: RGBColor = RGBColor(90, 90, 90);
 
+/// One case on the regime map.
+struct Marker {
+    at: (f64, f64),
+    shape: Shape,
+    colour: RGBColor,
+    /// The verdict's evidence, written under the marker.
+    lines: Vec<String>,
+}
+
 struct RegimeMap {
     x: Scale,
     y: Option<Scale>,
     labels: [String; 2],
-    /// Position, shape, colour, and the verdict's evidence written under the marker.
-    points: Vec<((f64, f64), Shape, RGBColor, Vec<String>)>,
+    points: Vec<Marker>,
     note: Option<String>,
 }
 
@@ -336,7 +344,12 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
                 Shape::Pending => PENDING,
                 _ => share.map_or(NO_SHARE, viridis),
             };
-            Some(((px, py), shape, colour, evidence(c)))
+            Some(Marker {
+                at: (px, py),
+                shape,
+                colour,
+                lines: evidence(c),
+            })
         })
         .collect();
     let hidden: Vec<&str> = axes.iter().skip(2).map(|a| a.key.as_str()).collect();
@@ -385,9 +398,9 @@ impl Picture for RegimeMap {
             Some(n) => format!("Regime map ({n})"),
             None => "Regime map".to_owned(),
         };
-        let xr = self.x.range(self.points.iter().map(|p| p.0 .0));
+        let xr = self.x.range(self.points.iter().map(|p| p.at.0));
         let yr = match &self.y {
-            Some(s) => label_room(s.range(self.points.iter().map(|p| p.0 .1))),
+            Some(s) => label_room(s.range(self.points.iter().map(|p| p.at.1))),
             None => -1.0..1.0,
         };
         let yr = legend_room(yr);
@@ -411,11 +424,11 @@ impl Picture for RegimeMap {
         }
         mesh.draw()?;
         for shape in Shape::ALL {
-            let mine: Vec<_> = self.points.iter().filter(|p| p.1 == shape).collect();
+            let mine: Vec<_> = self.points.iter().filter(|p| p.shape == shape).collect();
             if mine.is_empty() {
                 continue;
             }
-            let mine: Vec<((f64, f64), RGBColor)> = mine.iter().map(|p| (p.0, p.2)).collect();
+            let mine: Vec<((f64, f64), RGBColor)> = mine.iter().map(|p| (p.at, p.colour)).collect();
             shape.draw(&mut chart, &mine, true)?;
         }
         let ink = BLACK.mix(0.8);
@@ -423,9 +436,9 @@ impl Picture for RegimeMap {
             .color(&ink)
             .pos(Pos::new(HPos::Center, VPos::Top));
         let lines = self.points.iter().flat_map(|p| {
-            (p.3.iter().enumerate()).map(|(k, line)| {
+            (p.lines.iter().enumerate()).map(|(k, line)| {
                 let below = (16 + 17 * k) as i32;
-                EmptyElement::at(p.0) + Text::new(line.clone(), (0, below), font.clone())
+                EmptyElement::at(p.at) + Text::new(line.clone(), (0, below), font.clone())
             })
         });
         chart.draw_series(lines)?;
