@@ -193,9 +193,9 @@ fn a_burden_standing_still_has_no_stoppages_to_judge() {
     assert_eq!(analysis(&dir)["burden"]["stoppages"].as_u64(), Some(3));
 }
 
-/// Rewrites the `raceway_height` column of `dir`'s series as 0.05 m plus `amplitude` times
-/// cos 2π·`frequency`·(t − 2 s), a roof that rises and falls about the window's middle.
-fn cycling_roof(dir: &Path, amplitude: f64, frequency: f64) {
+/// Rewrites the `raceway_height` column of `dir`'s series, each row's height h at time t
+/// becoming `height(t, h)`.
+fn rewrite_height(dir: &Path, height: impl Fn(f64, f64) -> f64) {
     let path = dir.join("series.csv");
     let text = fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
@@ -205,12 +205,17 @@ fn cycling_roof(dir: &Path, amplitude: f64, frequency: f64) {
     for line in lines {
         let mut fields: Vec<String> = line.split(',').map(str::to_owned).collect();
         let t: f64 = fields[0].parse().unwrap();
-        let phase = 2.0 * std::f64::consts::PI * frequency * (t - 2.0);
-        fields[column] = format!("{}", 0.05 + amplitude * phase.cos());
+        let h: f64 = fields[column].parse().unwrap();
+        fields[column] = format!("{}", height(t, h));
         out.push_str(&fields.join(","));
         out.push('\n');
     }
     fs::write(&path, out).unwrap();
+}
+
+/// cos 2π·`frequency`·(t − 2 s): a swing about the window's middle.
+fn cosine(t: f64, frequency: f64) -> f64 {
+    (2.0 * std::f64::consts::PI * frequency * (t - 2.0)).cos()
 }
 
 /// The roof's rise and fall is measured as a signal and reported, not judged. Over the window
@@ -227,7 +232,7 @@ fn a_cycling_roof_is_measured_and_not_judged() {
     let h = &analysis(&dir)["raceway"]["height"];
     assert_eq!(h["long_term_std"].as_f64(), Some(0.0), "{h}");
     assert_eq!(h["long_term_share"].as_f64(), Some(0.0), "{h}");
-    cycling_roof(&dir, 0.01, 2.0);
+    rewrite_height(&dir, |t, _| 0.05 + 0.01 * cosine(t, 2.0));
     assert_verdict(&dir, &[], "stable");
     let a = analysis(&dir);
     let h = &a["raceway"]["height"];
@@ -253,22 +258,7 @@ fn a_cycling_roof_is_measured_and_not_judged() {
     // A rise of 20 mm/s and a 20 Hz flutter of 4 mm amplitude on top: the line is removed
     // before the split and the flutter lies above the cutoff, so the swing stays A/√2 and the
     // flutter is the short-term part, 4/√2 mm; the share is 0.01²/(0.01² + 0.004²) = 0.862.
-    let path = dir.join("series.csv");
-    let text = fs::read_to_string(&path).unwrap();
-    let mut lines = text.lines();
-    let head = lines.next().unwrap();
-    let column = head.split(',').position(|c| c == "raceway_height").unwrap();
-    let mut out = format!("{head}\n");
-    for line in lines {
-        let mut fields: Vec<String> = line.split(',').map(str::to_owned).collect();
-        let t: f64 = fields[0].parse().unwrap();
-        let h: f64 = fields[column].parse().unwrap();
-        let flutter = 0.004 * (2.0 * std::f64::consts::PI * 20.0 * (t - 2.0)).cos();
-        fields[column] = format!("{}", h + 0.02 * t + flutter);
-        out.push_str(&fields.join(","));
-        out.push('\n');
-    }
-    fs::write(&path, out).unwrap();
+    rewrite_height(&dir, |t, h| h + 0.02 * t + 0.004 * cosine(t, 20.0));
     assert_verdict(&dir, &[], "stable");
     let a = analysis(&dir);
     let h = &a["raceway"]["height"];
