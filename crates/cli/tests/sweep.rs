@@ -260,6 +260,47 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     );
     let new: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(new["format"], format);
+
+    kept_runs_of_another_scenario_are_refused(&sweep, &args, &cases);
+}
+
+/// A kept run (the preparation, a case) of another scenario than the study now asks for stops
+/// the sweep before anything runs, exit 2, naming the sweep file, the key, the directory and
+/// both values; read from the case's checkpoint, or from its summary when it has none.
+fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases: &[PathBuf]) {
+    let before: Vec<Vec<u8>> = cases
+        .iter()
+        .map(|c| fs::read(c.join("summary.json")).unwrap())
+        .collect();
+    fs::remove_file(cases[1].join("checkpoint.bin")).unwrap();
+    let changed = slot_study().replace(
+        "\"output.series_interval\" = 2e-4",
+        "\"output.series_interval\" = 4e-4",
+    );
+    // Then with a later end: the first case would be resumed from its checkpoint, the second,
+    // without one, run afresh in its emptied directory, so only the first is kept.
+    let later = changed.replace("= 0.03\n", "= 0.035\n");
+    let kept = ["prep", "blast_volume-0.003", "blast_volume-0.004"];
+    for (text, kept) in [(changed, &kept[..]), (later, &kept[..2])] {
+        fs::write(sweep, text).unwrap();
+        let out = raceway(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(lines.len(), kept.len(), "{kept:?}: {stderr}");
+        for (line, dir) in lines.iter().zip(kept) {
+            assert!(line.contains(sweep.to_str().unwrap()), "{line}");
+            assert!(line.contains(dir), "{line}");
+            assert!(
+                line.contains("output.series_interval = 0.0002, where this study asks for 0.0004"),
+                "{line}"
+            );
+        }
+        assert!(!stderr.contains("started"), "nothing runs: {stderr}");
+    }
+    for (c, summary) in cases.iter().zip(before) {
+        assert_eq!(fs::read(c.join("summary.json")).unwrap(), summary);
+    }
 }
 
 /// The page shows a started case as running, not pending, while it runs; a signal to the sweep

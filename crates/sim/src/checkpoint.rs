@@ -291,6 +291,24 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
     Ok(ck)
 }
 
+/// The scenario a checkpoint of this format was written under, as text with its overrides
+/// applied, and the file it came from: what a resume would run, from any build. Only the body's
+/// two leading strings are decoded.
+pub fn scenario(path: &Path) -> Result<(String, String), CheckpointError> {
+    let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
+    let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
+    if let Some(found) = format_of(&bytes).filter(|&f| f != FORMAT && f >= OLDEST_BED_FORMAT) {
+        let path = path.to_path_buf();
+        return Err(CheckpointError::Older { path, found });
+    }
+    let parts = parts(path, &bytes)?;
+    let (text, rest): (String, _) =
+        postcard::take_from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
+    let (file, _): (String, _) =
+        postcard::take_from_bytes(rest).map_err(|e| corrupt(e.to_string()))?;
+    Ok((text, file))
+}
+
 /// The particles of a checkpoint of any format since 5 and the Verlet skin they were run with:
 /// a prepared bed that another scenario starts from (`particles.from_checkpoint`). Before
 /// format 11 the body began with the writer's version string; format 12 moved the DEM
@@ -352,7 +370,7 @@ mod tests {
     /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
     /// 10 (checksum, version string first), 11 to 13 (build in the header), with whatever
     /// followed the particles left unread; a resume of the older ones is refused as older, and
-    /// format 4 is not read at all.
+    /// format 4 is not read at all. The current format's scenario is read alone.
     #[test]
     fn beds_are_read_from_every_format_since_5() {
         let sys = bed();
@@ -408,6 +426,11 @@ mod tests {
             if format < FORMAT {
                 let e = read(&path, true).err().expect("an older format resumes");
                 assert!(matches!(e, CheckpointError::Older { found, .. } if found == format));
+                let e = scenario(&path).expect_err("an older format's scenario is read");
+                assert!(matches!(e, CheckpointError::Older { found, .. } if found == format));
+            } else {
+                let (text, file) = scenario(&path).unwrap();
+                assert_eq!((text.as_str(), file.as_str()), ("text", "bed.toml"));
             }
         }
         std::fs::write(&path, file(4, None, &old_body, false)).unwrap();

@@ -1,11 +1,13 @@
 //! `raceway sweep SWEEP.toml`: a study over a grid of scenario overrides (docs/sweep.md). The
-//! sweep file is checked whole, every case loaded, before anything runs; then the shared
-//! preparation (when the axes allow one), the cases side by side as child processes, each
-//! analysed as it ends, and the collected table, plots and page after every case.
+//! sweep file is checked whole, every case loaded and every kept run checked against its case,
+//! before anything runs; then the shared preparation (when the axes allow one), the cases side
+//! by side as child processes, each analysed as it ends, and the collected table, plots and
+//! page after every case.
 
 mod exec;
 mod plan;
 mod results;
+mod reuse;
 mod slurm;
 mod spec;
 
@@ -52,6 +54,13 @@ pub fn command(args: &Args) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let conflicts = reuse::conflicts(&plan);
+    if !conflicts.is_empty() {
+        for c in &conflicts {
+            eprintln!("error: {c}");
+        }
+        return ExitCode::from(2);
+    }
     let exe = match std::env::current_exe() {
         Ok(e) => e,
         Err(e) => {

@@ -43,6 +43,8 @@ pub struct CasePlan {
     /// to, s.
     pub start_time: f64,
     pub end_time: f64,
+    /// Its scenario as loaded, before any prepared bed: what a run kept from before must match.
+    pub scenario: Scenario,
 }
 
 /// The shared preparation: the base with `[set]`, run to the blast start.
@@ -50,6 +52,7 @@ pub struct CasePlan {
 pub struct Prep {
     pub sets: Vec<String>,
     pub end_time: f64,
+    pub scenario: Scenario,
 }
 
 impl Plan {
@@ -131,6 +134,7 @@ fn cases(spec: &Spec, set_args: &[String]) -> Result<Vec<CasePlan>, SpecError> {
             sets,
             start_time: 0.0,
             end_time: sc.run.end_time,
+            scenario: sc,
         });
     }
     Ok(out)
@@ -293,7 +297,7 @@ fn share(plan: &mut Plan, start: f64) -> Result<(), SpecError> {
         .map(|s| s.arg())
         .collect();
     sets.push(format!("run.end_time={end}"));
-    scenario::load(&plan.spec.base, &sets).map_err(|e| {
+    let scenario = scenario::load(&plan.spec.base, &sets).map_err(|e| {
         plan.spec
             .error("base", format!("the preparation to the blast start: {e}"))
     })?;
@@ -321,6 +325,7 @@ fn share(plan: &mut Plan, start: f64) -> Result<(), SpecError> {
     plan.prep = Some(Prep {
         sets,
         end_time: start,
+        scenario,
     });
     Ok(())
 }
