@@ -100,7 +100,7 @@ pub(crate) fn table(class: &str, head: &[&str], rows: &[Vec<String>]) -> String 
     if !head.is_empty() {
         out.push_str("<thead><tr>");
         for h in head {
-            let _ = write!(out, "<th>{}</th>", escape(h));
+            let _ = write!(out, "<th>{}</th>", breakable(&escape(h), '.'));
         }
         out.push_str("</tr></thead>\n");
     }
@@ -114,6 +114,12 @@ pub(crate) fn table(class: &str, head: &[&str], rows: &[Vec<String>]) -> String 
     }
     out.push_str("</tbody></table></div>\n");
     out
+}
+
+/// `html` with a line-break opportunity after every `at`, so that a dotted scenario key or a
+/// case's name wraps in a narrow column; `<wbr>` adds no character to copied text.
+pub(crate) fn breakable(html: &str, at: char) -> String {
+    html.replace(at, &format!("{at}<wbr>"))
 }
 
 /// A two-column table of names (text) and values (HTML).
@@ -194,6 +200,12 @@ th { background: var(--panel); font-weight: 600; }
 table.pairs td:first-child { color: var(--muted); }
 table.pairs td:last-child { white-space: nowrap; }
 table.cases td, table.stats td { white-space: nowrap; }
+table.cases { font-size: 0.88em; }
+table.cases th, table.cases td { padding: 5px 8px; }
+table.cases td:first-child { white-space: normal; min-width: 9em; }
+table.cases th:first-child, table.cases td:first-child { position: sticky; left: 0; z-index: 1; }
+table.cases th:first-child { background: var(--panel); }
+table.cases td:first-child { background: #fff; }
 span.note { display: inline-block; white-space: normal; min-width: 240px; max-width: 420px;
             color: var(--muted); }
 figure { margin: 24px 0; }

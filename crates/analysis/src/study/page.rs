@@ -5,7 +5,7 @@ use super::{Axis, Case};
 use crate::analyze::write_atomic;
 use crate::error::AnalysisError;
 use crate::plots::Figure;
-use crate::report::html::{self, badge, escape, opt, pct, table, url_path, NONE};
+use crate::report::html::{self, badge, breakable, escape, opt, pct, table, url_path, NONE};
 use crate::verdict::Verdict;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -87,7 +87,7 @@ fn case_table(axes: &[Axis], cases: &[Case]) -> String {
 }
 
 fn row(axes: &[Axis], c: &Case) -> Vec<String> {
-    let name = escape(&c.name);
+    let name = breakable(&escape(&c.name), '_');
     let link = if c.result.is_some() {
         let href = url_path(&format!("cases/{}/report.html", c.name));
         format!("<a href=\"{}\">{name}</a>", escape(&href))
@@ -142,6 +142,9 @@ mod tests {
         assert!(text.contains("<span class=\"badge unstable\">unstable</span>"));
         assert!(text.contains("no such file &amp; more"));
         assert!(text.contains("<th>Depth change</th>") && text.contains("<td>+2.0%</td>"));
+        // Long keys wrap at their dots, in the markup only.
+        assert!(text.contains("<th>gas.<wbr>inlet.<wbr>0.<wbr>diameter</th>"));
+        assert_eq!(breakable("d0.008_v10", '_'), "d0.008_<wbr>v10");
         assert_eq!(
             text.matches("src=\"data:image/png;base64,").count(),
             figures.len()
