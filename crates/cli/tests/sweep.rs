@@ -264,15 +264,32 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     kept_runs_of_another_scenario_are_refused(&sweep, &args, &cases);
 }
 
-/// A kept run (the preparation, a case) of another scenario than the study now asks for stops
-/// the sweep before anything runs, exit 2, naming the sweep file, the key, the directory and
-/// both values; read from the case's checkpoint, or from its summary when it has none.
+/// A kept case of another scenario than the study now asks for stops the sweep before anything
+/// runs, exit 2, naming the sweep file, the key, the directory and both values; read from its
+/// summary, or from its checkpoint when the summary has no scenario. An output key is not
+/// held against the preparation, which makes only the bed.
 fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases: &[PathBuf]) {
+    let summary = cases[0].join("summary.json");
+    let mut s: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&summary).unwrap()).unwrap();
+    s.as_object_mut().unwrap().remove("scenario");
+    fs::write(&summary, s.to_string()).unwrap();
+    fs::remove_file(cases[1].join("checkpoint.bin")).unwrap();
+    let out = raceway(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "each source reads as the same scenario: {stderr}"
+    );
+    assert!(
+        !stderr.contains("warning") && !stderr.contains("started"),
+        "{stderr}"
+    );
+
     let before: Vec<Vec<u8>> = cases
         .iter()
         .map(|c| fs::read(c.join("summary.json")).unwrap())
         .collect();
-    fs::remove_file(cases[1].join("checkpoint.bin")).unwrap();
     let changed = slot_study().replace(
         "\"output.series_interval\" = 2e-4",
         "\"output.series_interval\" = 4e-4",
@@ -280,8 +297,8 @@ fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases:
     // Then with a later end: the first case would be resumed from its checkpoint, the second,
     // without one, run afresh in its emptied directory, so only the first is kept.
     let later = changed.replace("= 0.03\n", "= 0.035\n");
-    let kept = ["prep", "blast_volume-0.003", "blast_volume-0.004"];
-    for (text, kept) in [(changed, &kept[..]), (later, &kept[..2])] {
+    let kept = ["blast_volume-0.003", "blast_volume-0.004"];
+    for (text, kept) in [(changed, &kept[..]), (later, &kept[..1])] {
         fs::write(sweep, text).unwrap();
         let out = raceway(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -290,7 +307,7 @@ fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases:
         assert_eq!(lines.len(), kept.len(), "{kept:?}: {stderr}");
         for (line, dir) in lines.iter().zip(kept) {
             assert!(line.contains(sweep.to_str().unwrap()), "{line}");
-            assert!(line.contains(dir), "{line}");
+            assert!(line.contains(&format!("{dir} was run with")), "{line}");
             assert!(
                 line.contains("output.series_interval = 0.0002, where this study asks for 0.0004"),
                 "{line}"
@@ -301,6 +318,50 @@ fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases:
     for (c, summary) in cases.iter().zip(before) {
         assert_eq!(fs::read(c.join("summary.json")).unwrap(), summary);
     }
+
+    // A case of the same scenario run from a bed settled under another friction: its own
+    // scenario matches, the bed's does not.
+    fs::write(sweep, slot_study()).unwrap();
+    let study = cases[0].parent().unwrap().parent().unwrap();
+    let bed = study.join("other-bed");
+    let common = [
+        "--set",
+        "output.series_interval=2e-4",
+        "--set",
+        "output.efficiency_window=[0.01, 0.03]",
+    ];
+    let slot = slot();
+    let mut run = vec!["run", &slot, "--out", bed.to_str().unwrap(), "--quiet"];
+    run.extend(common);
+    run.extend(["--set", "run.end_time=0.005"]);
+    run.extend(["--set", "contact.particle.friction=0.5"]);
+    assert!(raceway(&run).status.success());
+    fs::remove_dir_all(&cases[0]).unwrap();
+    let from = format!(
+        "particles.from_checkpoint='{}'",
+        bed.join("checkpoint.bin").display()
+    );
+    let mut run = vec!["run", &slot, "--out", cases[0].to_str().unwrap(), "--quiet"];
+    run.extend(common);
+    run.extend([
+        "--set",
+        "run.end_time=0.03",
+        "--set",
+        "gas.inlet.0.blast_volume=3.0e-3",
+    ]);
+    run.extend(["--set", &from]);
+    assert!(raceway(&run).status.success());
+    let out = raceway(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(
+        lines[0].contains("blast_volume-0.003 began from the bed")
+            && lines[0].contains("contact.particle.friction = 0.5, where this study asks for 0.3"),
+        "{}",
+        lines[0]
+    );
 }
 
 /// The page shows a started case as running, not pending, while it runs; a signal to the sweep

@@ -297,7 +297,7 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
 pub fn scenario(path: &Path) -> Result<(String, String), CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
-    if let Some(found) = format_of(&bytes).filter(|&f| f != FORMAT && f >= OLDEST_BED_FORMAT) {
+    if let Some(found) = format_of(&bytes).filter(|f| (OLDEST_BED_FORMAT..FORMAT).contains(f)) {
         let path = path.to_path_buf();
         return Err(CheckpointError::Older { path, found });
     }

@@ -243,7 +243,7 @@ fn study_cutoff(spec: &Spec, base: &Scenario) -> (Option<f64>, String) {
 /// Whether a key matters only once the blast is on: the tuyeres' and inlets' flow, the end and
 /// the outputs. Any other key (the bed, the contact law, the gas grid, an inlet's `start`)
 /// changes the particles before the blast, and each case must then prepare its own bed.
-fn after_blast(key: &str) -> bool {
+pub(super) fn after_blast(key: &str) -> bool {
     const INLET: [&str; 6] = [
         "diameter",
         "blast_volume",

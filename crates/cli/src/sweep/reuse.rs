@@ -3,15 +3,15 @@
 //! or copied in from another study, is checked against the case's scenario before anything runs.
 //! A mismatch would otherwise put another scenario's numbers in the case's row.
 
-use super::plan::Plan;
+use super::plan::{self, Plan};
 use super::results::{self, State};
 use serde_json::Value;
 use sim::scenario::{self, Scenario};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Keys a kept run may differ in. The end time: a raised one resumes the run. The bed it began
-/// from: a case run from t = 0 passes through the shared preparation's state, the same
-/// physics either way. The name: the base file's stem, a label.
+/// Keys left out of the comparison. The end time is compared apart: a raised one resumes the
+/// run, a lowered one is a difference. The name is the base file's stem, a label. The bed a
+/// run began from is compared by the scenario of the run that made it ([`bed_difference`]).
 const FREE: [&str; 3] = ["name", "run.end_time", "particles.from_checkpoint"];
 
 /// Where a kept run's scenario differs from the one the study asks for.
@@ -22,75 +22,211 @@ struct Difference {
     asked: String,
 }
 
-/// One line for each kept run (the preparation and the cases) that was run under another
-/// scenario than the study asks for, naming the sweep file, the key and both values. A kept
-/// run whose scenario cannot be read gets a warning and is kept unchecked.
+/// The study's shared preparation: its checkpoint and the scenario that writes it.
+struct Bed {
+    path: PathBuf,
+    run: Value,
+}
+
+/// One kept run to check: its directory, the scenario asked of it, the shared preparation its
+/// bed must match (for a case), and the keys that cannot matter to it.
+struct Check<'a> {
+    dir: PathBuf,
+    asked: &'a Scenario,
+    prep: Option<&'a Bed>,
+    skip: fn(&str) -> bool,
+}
+
+/// One line for each kept run that was run under another scenario than the study asks for, or
+/// began from another bed, naming the sweep file, the key and both values. The preparation is
+/// checked only when a case will start from it, and only on what it makes before the blast. A
+/// kept run whose scenario cannot be read gets a warning and is kept unchecked.
 pub fn conflicts(plan: &Plan) -> Vec<String> {
-    let prep = plan
-        .prep
-        .iter()
-        .map(|p| (plan.prep_dir(), p.end_time, &p.scenario));
-    let cases = plan
+    let bed = plan.prep.as_ref().map(|p| Bed {
+        path: plan.prep_dir().join(sim::checkpoint::FILE),
+        run: to_value(&p.scenario),
+    });
+    let mut checks = Vec::new();
+    let fresh = |dir: &Path, end: f64| results::state(dir, end) == State::Fresh;
+    let any_fresh = plan
         .cases
         .iter()
-        .map(|c| (plan.case_dir(c), c.end_time, &c.scenario));
-    let mut out = Vec::new();
-    for (dir, end_time, asked) in prep.chain(cases) {
-        if results::state(&dir, end_time) == State::Fresh {
-            continue;
-        }
-        let kept = match kept(&dir) {
-            Ok(k) => k,
-            Err(why) => {
-                eprintln!("warning: {}: {why}; kept without a check", dir.display());
-                continue;
-            }
-        };
-        let asked = serde_json::to_value(asked).expect("a scenario serialises");
-        if let Some(d) = difference("", &kept, &asked) {
-            out.push(format!(
-                "{}: {}: {} was run with {} = {}, where this study asks for {}; move the \
-                 directory away to run it again, or set the key back",
-                plan.spec.file,
-                d.key,
-                dir.display(),
-                d.key,
-                d.kept,
-                d.asked
-            ));
-        }
+        .any(|c| fresh(&plan.case_dir(c), c.end_time));
+    if let Some(p) = plan
+        .prep
+        .as_ref()
+        .filter(|p| any_fresh && !fresh(&plan.prep_dir(), p.end_time))
+    {
+        checks.push(Check {
+            dir: plan.prep_dir(),
+            asked: &p.scenario,
+            prep: None,
+            skip: plan::after_blast,
+        });
     }
-    out
+    for c in plan
+        .cases
+        .iter()
+        .filter(|c| !fresh(&plan.case_dir(c), c.end_time))
+    {
+        checks.push(Check {
+            dir: plan.case_dir(c),
+            asked: &c.scenario,
+            prep: bed.as_ref(),
+            skip: |_| false,
+        });
+    }
+    checks
+        .iter()
+        .filter_map(|c| {
+            let (d, what) = c.difference()?;
+            Some(format!(
+                "{}: {}: {what} run with {} = {}, where this study asks for {}; move the \
+                 directory away to run it again, or set the key back",
+                plan.spec.file, d.key, d.key, d.kept, d.asked
+            ))
+        })
+        .collect()
 }
 
-/// The scenario the run in `dir` was run under, read by this build so that a key added since
-/// takes its default on both sides: from its checkpoint (what a resume would run), else from
-/// its summary (a checkpoint of an older format).
-fn kept(dir: &Path) -> Result<Value, String> {
-    let sc: Scenario = match sim::checkpoint::scenario(&dir.join(sim::checkpoint::FILE)) {
-        Ok((text, file)) => scenario::parse_str(&file, &text, &[])
-            .map_err(|e| format!("its checkpoint's scenario does not load: {e}"))?,
-        Err(ck) => {
-            let text = std::fs::read_to_string(dir.join("summary.json"))
-                .map_err(|_| format!("no scenario to compare ({ck})"))?;
-            let summary: Value = serde_json::from_str(&text)
-                .map_err(|e| format!("summary.json does not parse ({e})"))?;
-            let Some(Value::Object(mut sc)) = summary.get("scenario").cloned() else {
-                return Err(format!("no scenario to compare ({ck})"));
-            };
-            // Written for the reader, not read back.
-            sc.remove("name");
-            serde_json::from_value(Value::Object(sc))
-                .map_err(|e| format!("its summary's scenario does not read ({e})"))?
+impl Check<'_> {
+    /// The first difference, with the words that say what was run with it; a warning when the
+    /// kept run cannot be read.
+    fn difference(&self) -> Option<(Difference, String)> {
+        let warn = |why: String| {
+            eprintln!(
+                "warning: {}: {why}; kept without a check",
+                self.dir.display()
+            );
+        };
+        let kept = kept(&self.dir).map_err(warn).ok()?;
+        let asked = to_value(self.asked);
+        let this = format!("{} was", self.dir.display());
+        if let Some(d) = later_end(&kept, &asked) {
+            return Some((d, this));
         }
-    };
-    Ok(serde_json::to_value(&sc).expect("a scenario serialises"))
+        if let Some(d) = difference("", &kept, &asked, self.skip) {
+            return Some((d, this));
+        }
+        bed_difference(&self.dir, &kept, &asked, self.prep)
+            .map_err(warn)
+            .ok()?
+    }
 }
 
-/// The first key, dotted as `--set` writes it, where `kept` and `asked` differ, skipping
-/// [`FREE`]. An array of plain values (a point, a list of times) is one value.
-fn difference(key: &str, kept: &Value, asked: &Value) -> Option<Difference> {
-    if FREE.contains(&key) {
+/// A kept run that went past the end asked for: its series and its default windows reach
+/// beyond the case's. One reaching short of it is resumed.
+fn later_end(kept: &Value, asked: &Value) -> Option<Difference> {
+    let end = |sc: &Value| sc["run"]["end_time"].as_f64();
+    let (k, a) = (end(kept)?, end(asked)?);
+    (k > a * (1.0 + 1e-12)).then(|| Difference {
+        key: "run.end_time".into(),
+        kept: k.to_string(),
+        asked: a.to_string(),
+    })
+}
+
+/// Whether a kept run began from the bed the study would give it, compared by the scenario of
+/// the run that wrote each bed: the shared preparation's (`prep`), else the bed the case's
+/// scenario names, else the case's own scenario (a bed of the same scenario is the same run).
+/// A run that began at t = 0 passes through the preparation's state, so it matches whenever
+/// the case would not start from a bed of the base's. The difference comes with the words that
+/// say what was run with it.
+fn bed_difference(
+    dir: &Path,
+    kept: &Value,
+    asked: &Value,
+    prep: Option<&Bed>,
+) -> Result<Option<(Difference, String)>, String> {
+    let bed = |sc: &Value| {
+        sc["particles"]["from_checkpoint"]
+            .as_str()
+            .map(str::to_owned)
+    };
+    let (kept_bed, asked_bed) = (bed(kept), bed(asked));
+    let Some(path) = kept_bed else {
+        return Ok(match (prep, &asked_bed) {
+            (None, Some(b)) => Some((
+                Difference {
+                    key: "particles.from_checkpoint".into(),
+                    kept: shown(&Value::Null),
+                    asked: shown(&Value::String(b.clone())),
+                },
+                format!("{} began at t = 0, not from a bed; it was", dir.display()),
+            )),
+            _ => None,
+        });
+    };
+    let same_file = match prep {
+        Some(p) => p.path == Path::new(&path),
+        None => asked_bed.as_deref() == Some(path.as_str()),
+    };
+    if same_file {
+        return Ok(None);
+    }
+    let of = |p: &str| {
+        from_checkpoint(Path::new(p)).map_err(|e| format!("the bed it began from, {p}: {e}"))
+    };
+    let kept_run = of(&path)?;
+    // A bed is made before the blast, so what matters only after it is left out.
+    let asked_run = match (prep, asked_bed) {
+        (Some(p), _) => p.run.clone(),
+        (None, Some(b)) => of(&b)?,
+        (None, None) => asked.clone(),
+    };
+    let words = format!("{} began from the bed {path}, which was", dir.display());
+    Ok(difference("", &kept_run, &asked_run, plan::after_blast).map(|d| (d, words)))
+}
+
+fn to_value(sc: &Scenario) -> Value {
+    serde_json::to_value(sc).expect("a scenario serialises")
+}
+
+/// The scenario a checkpoint of this format was written under, read by this build.
+fn from_checkpoint(path: &Path) -> Result<Value, String> {
+    let (text, file) = sim::checkpoint::scenario(path).map_err(|e| e.to_string())?;
+    let sc = scenario::parse_str(&file, &text, &[])
+        .map_err(|e| format!("its checkpoint's scenario does not load: {e}"))?;
+    Ok(to_value(&sc))
+}
+
+/// The scenario the run in `dir` was run under: from its summary, whose values are those the
+/// writing build filled in (so a default changed since shows), read back by this build so that
+/// a key added since takes its default; else from its checkpoint (a run stopped before it wrote
+/// a summary), its text parsed by this build.
+fn kept(dir: &Path) -> Result<Value, String> {
+    let summary = from_summary(dir);
+    summary.or_else(|s| {
+        from_checkpoint(&dir.join(sim::checkpoint::FILE))
+            .map_err(|c| format!("no scenario to compare ({s}; {c})"))
+    })
+}
+
+fn from_summary(dir: &Path) -> Result<Value, String> {
+    let text = std::fs::read_to_string(dir.join("summary.json"))
+        .map_err(|e| format!("summary.json: {e}"))?;
+    let summary: Value =
+        serde_json::from_str(&text).map_err(|e| format!("summary.json does not parse: {e}"))?;
+    let Some(Value::Object(mut sc)) = summary.get("scenario").cloned() else {
+        return Err("summary.json has no scenario".into());
+    };
+    // Written for the reader, not read back.
+    sc.remove("name");
+    let sc: Scenario = serde_json::from_value(Value::Object(sc))
+        .map_err(|e| format!("summary.json's scenario does not read: {e}"))?;
+    Ok(to_value(&sc))
+}
+
+/// The first key, dotted as `--set` writes it, where `kept` and `asked` differ, leaving out
+/// [`FREE`] and the keys `skip` names. An array of plain values (a point, a list of times) is
+/// one value.
+fn difference(
+    key: &str,
+    kept: &Value,
+    asked: &Value,
+    skip: fn(&str) -> bool,
+) -> Option<Difference> {
+    if FREE.contains(&key) || (!key.is_empty() && skip(key)) {
         return None;
     }
     let join = |k: &str| {
@@ -107,17 +243,14 @@ fn difference(key: &str, kept: &Value, asked: &Value) -> Option<Difference> {
             keys.dedup();
             keys.into_iter().find_map(|k| {
                 let null = Value::Null;
-                difference(
-                    &join(k),
-                    a.get(k).unwrap_or(&null),
-                    b.get(k).unwrap_or(&null),
-                )
+                let (x, y) = (a.get(k).unwrap_or(&null), b.get(k).unwrap_or(&null));
+                difference(&join(k), x, y, skip)
             })
         }
         (Value::Array(a), Value::Array(b))
             if a.len() == b.len() && a.iter().chain(b).any(compound) =>
         {
-            (0..a.len()).find_map(|i| difference(&join(&i.to_string()), &a[i], &b[i]))
+            (0..a.len()).find_map(|i| difference(&join(&i.to_string()), &a[i], &b[i], skip))
         }
         _ if same(kept, asked) => None,
         _ => Some(Difference {
@@ -132,14 +265,16 @@ fn compound(v: &Value) -> bool {
     v.is_object() || v.is_array()
 }
 
-/// Equal, numbers to their last two bits: a summary's JSON is parsed at serde_json's
-/// best-effort precision, which may miss the last bit of a float.
+/// Equal, floats to their last two bits: a summary's JSON is parsed at serde_json's best-effort
+/// precision, which may miss the last bit of a float. Integers compare exactly.
 fn same(a: &Value, b: &Value) -> bool {
     match (a, b) {
-        (Value::Number(x), Value::Number(y)) => match (x.as_f64(), y.as_f64()) {
-            (Some(x), Some(y)) => (x - y).abs() <= 4.0 * f64::EPSILON * x.abs().max(y.abs()),
-            _ => x == y,
-        },
+        (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
+            match (x.as_f64(), y.as_f64()) {
+                (Some(x), Some(y)) => (x - y).abs() <= 4.0 * f64::EPSILON * x.abs().max(y.abs()),
+                _ => false,
+            }
+        }
         (Value::Array(x), Value::Array(y)) => {
             x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
         }
@@ -147,10 +282,18 @@ fn same(a: &Value, b: &Value) -> bool {
     }
 }
 
+/// A value as one short line: a whole table (a `[gas]` present on one side only) is cut.
 fn shown(v: &Value) -> String {
+    const LONGEST: usize = 80;
     match v {
         Value::Null => "nothing (the default)".to_owned(),
-        v => v.to_string(),
+        v => {
+            let text = v.to_string();
+            match text.char_indices().nth(LONGEST) {
+                Some((at, _)) => format!("{}…", &text[..at]),
+                None => text,
+            }
+        }
     }
 }
 
@@ -160,7 +303,7 @@ mod tests {
     use serde_json::json;
 
     fn diff(kept: Value, asked: Value) -> Option<(String, String, String)> {
-        difference("", &kept, &asked).map(|d| (d.key, d.kept, d.asked))
+        difference("", &kept, &asked, |_| false).map(|d| (d.key, d.kept, d.asked))
     }
 
     #[test]
@@ -191,8 +334,64 @@ mod tests {
         assert_eq!(d.1, "nothing (the default)");
     }
 
+    /// Without reading a file: a run from t = 0 matches a shared preparation, not a base's bed;
+    /// a run from the preparation's own checkpoint matches it; an unreadable bed is an error.
     #[test]
-    fn the_end_time_the_bed_and_the_name_are_free() {
+    fn beds_are_matched_by_what_made_them() {
+        let at_zero = json!({"particles": {"from_checkpoint": null}});
+        let from = |p: &str| json!({"particles": {"from_checkpoint": p}});
+        let prep = Bed {
+            path: PathBuf::from("/study/prep/checkpoint.bin"),
+            run: json!({}),
+        };
+        let dir = Path::new("/study/cases/a");
+        let d = |kept: &Value, asked: &Value, prep: Option<&Bed>| {
+            bed_difference(dir, kept, asked, prep).map(|d| d.map(|(d, _)| d.key))
+        };
+        assert_eq!(d(&at_zero, &at_zero, Some(&prep)), Ok(None));
+        assert_eq!(d(&at_zero, &at_zero, None), Ok(None));
+        assert_eq!(
+            d(&at_zero, &from("/beds/b.bin"), None),
+            Ok(Some("particles.from_checkpoint".into()))
+        );
+        let own = from("/study/prep/checkpoint.bin");
+        assert_eq!(d(&own, &at_zero, Some(&prep)), Ok(None));
+        assert_eq!(
+            d(&from("/beds/b.bin"), &from("/beds/b.bin"), None),
+            Ok(None)
+        );
+        let e = d(&from("/no/such/bed.bin"), &at_zero, Some(&prep)).unwrap_err();
+        assert!(e.contains("/no/such/bed.bin"), "{e}");
+    }
+
+    /// A run that went past the asked end differs; one short of it is resumed. The
+    /// preparation's comparison leaves out what matters only once the blast is on.
+    #[test]
+    fn a_lowered_end_differs_and_the_preparation_skips_the_blast() {
+        let end = |t: f64| json!({"run": {"end_time": t}});
+        let d = later_end(&end(4.0), &end(3.6)).unwrap();
+        assert_eq!(
+            (d.key.as_str(), d.kept.as_str(), d.asked.as_str()),
+            ("run.end_time", "4", "3.6")
+        );
+        assert_eq!(later_end(&end(3.6), &end(4.0)), None);
+        assert_eq!(later_end(&end(3.6), &end(3.6)), None);
+        let kept = json!({"output": {"series_interval": 1e-3},
+            "gas": {"inlet": [{"blast_volume": 2.2, "start": 1.2}]}});
+        let mut asked = json!({"output": {"series_interval": 2e-3},
+            "gas": {"inlet": [{"blast_volume": 2.6, "start": 1.2}]}});
+        assert_eq!(difference("", &kept, &asked, plan::after_blast), None);
+        assert_eq!(
+            difference("", &kept, &asked, |_| false).unwrap().key,
+            "gas.inlet.0.blast_volume"
+        );
+        asked["gas"]["inlet"][0]["start"] = json!(1.0);
+        let d = difference("", &kept, &asked, plan::after_blast).unwrap();
+        assert_eq!(d.key, "gas.inlet.0.start");
+    }
+
+    #[test]
+    fn the_end_time_and_the_name_are_left_out_and_the_bed_is_compared_apart() {
         let kept = json!({"name": "a", "run": {"end_time": 1.0, "dt": 1e-5},
             "particles": {"from_checkpoint": null, "density": 1000.0}});
         let asked = json!({"name": "b", "run": {"end_time": 2.0, "dt": 1e-5},
