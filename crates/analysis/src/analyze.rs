@@ -105,7 +105,7 @@ pub struct Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field, so that a sweep
 /// writes a case's outputs again rather than keep a file without it.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;

@@ -35,6 +35,9 @@ pub struct Hold {
     /// Over the hold's settled part (its last 1 − [`SETTLE_FRACTION`]), m.
     pub depth_mean: f64,
     pub depth_std: f64,
+    /// The least-squares slope of the depth over the same part, m/s: near zero where the cavity
+    /// has settled to the blast, so a hold too short to settle shows in it.
+    pub depth_drift: f64,
     pub height_mean: f64,
     pub samples: usize,
 }
@@ -79,6 +82,7 @@ pub fn hysteresis(
             let part: Vec<usize> = (start..k).filter(|&i| time[i] >= settled).collect();
             let pick = |v: &[f64]| part.iter().map(|&i| v[i]).collect::<Vec<f64>>();
             let (depth_mean, depth_std) = mean_std(&pick(depth));
+            let depth_drift = slope(&pick(time), &pick(depth));
             let (height_mean, _) = mean_std(&pick(height));
             let leg = match holds.last() {
                 Some(h) if blast[start] < h.blast_volume => Leg::Down,
@@ -92,6 +96,7 @@ pub fn hysteresis(
                 leg,
                 depth_mean,
                 depth_std,
+                depth_drift,
                 height_mean,
                 samples: part.len(),
             });
@@ -133,6 +138,19 @@ fn pairs(holds: &[Hold]) -> Vec<Pair> {
     }
     out.sort_by(|a, b| a.blast_volume.total_cmp(&b.blast_volume));
     out
+}
+
+/// The least-squares slope of `y` against `x`; 0 without two distinct `x`.
+fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    if sxx > 0.0 {
+        sxy / sxx
+    } else {
+        0.0
+    }
 }
 
 fn same(a: f64, b: f64) -> bool {
@@ -179,6 +197,7 @@ mod tests {
             let want = 0.01 * v + if hold.leg == Leg::Down { 0.004 } else { 0.0 };
             assert!((hold.depth_mean - want).abs() < 1e-15, "{hold:?}");
             assert!(hold.depth_std < 1e-15);
+            assert!(hold.depth_drift.abs() < 1e-12, "{hold:?}");
             assert!((hold.height_mean - 2.0 * want).abs() < 1e-15);
             assert_eq!(hold.blast_volume, v * 1e-3);
             assert!(
@@ -192,6 +211,23 @@ mod tests {
         for p in &h.pairs {
             assert!((p.down_minus_up - 0.004).abs() < 1e-15, "{p:?}");
         }
+    }
+
+    /// A cavity still deepening at 50 mm/s through a hold's settled half: its drift is that
+    /// slope, and its mean the line's value at the half's middle.
+    #[test]
+    fn a_hold_that_has_not_settled_shows_its_drift() {
+        let time: Vec<f64> = (0..=400).map(|k| k as f64 * 1e-3).collect();
+        let blast = vec![2e-3; time.len()];
+        let depth: Vec<f64> = time.iter().map(|t| 0.02 + 0.05 * t).collect();
+        let h = hysteresis(&time, &blast, &depth, &depth).unwrap();
+        let hold = &h.holds[0];
+        assert!((hold.depth_drift - 0.05).abs() < 1e-12, "{hold:?}");
+        assert!(
+            (hold.depth_mean - (0.02 + 0.05 * 0.3)).abs() < 1e-12,
+            "{hold:?}"
+        );
+        assert_eq!(slope(&[1.0, 1.0], &[0.0, 5.0]), 0.0);
     }
 
     /// A constant blast is one hold and no pair; a blast that never holds, or holds at zero,

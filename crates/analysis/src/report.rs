@@ -295,6 +295,7 @@ fn schedule(a: &Analysis) -> String {
                 num(x.blast_volume),
                 format!("{:?}", x.leg).to_lowercase(),
                 pm(x.depth_mean, x.depth_std, 1e3),
+                num(1e3 * x.depth_drift),
                 num(1e3 * x.height_mean),
             ]
         })
@@ -313,7 +314,8 @@ fn schedule(a: &Analysis) -> String {
         .collect();
     format!(
         "<h2>Blast schedule</h2>\n<p>Each stretch of constant blast of at least {} s, with the \
-         raceway over its last {:.0}%, once it has settled.</p>\n{}{}",
+         raceway over its last {:.0}%, and how fast its depth still moved there: a drift far \
+         from zero is a hold too short for the cavity to settle.</p>\n{}{}",
         num(h.min_hold),
         100.0 * (1.0 - h.settle_fraction),
         table(
@@ -323,6 +325,7 @@ fn schedule(a: &Analysis) -> String {
                 "Blast (Nm³/s)",
                 "Leg",
                 "Depth (mm)",
+                "Drift (mm/s)",
                 "Height (mm)"
             ],
             &holds
