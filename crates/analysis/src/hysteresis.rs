@@ -4,7 +4,7 @@
 //! friction); this measures it in a run whose tuyere follows a schedule (`series.csv`'s
 //! `blast_volume` column).
 
-use crate::signal::mean_std;
+use crate::signal::{mean_std, slope};
 use serde::Serialize;
 
 /// The shortest stretch of constant blast that counts as a hold, s.
@@ -138,19 +138,6 @@ fn pairs(holds: &[Hold]) -> Vec<Pair> {
     }
     out.sort_by(|a, b| a.blast_volume.total_cmp(&b.blast_volume));
     out
-}
-
-/// The least-squares slope of `y` against `x`; 0 without two distinct `x`.
-fn slope(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    if sxx > 0.0 {
-        sxy / sxx
-    } else {
-        0.0
-    }
 }
 
 fn same(a: f64, b: f64) -> bool {

@@ -33,6 +33,19 @@ pub fn detrend(x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The least-squares slope of `y` against `x`; 0 without two distinct `x`.
+pub fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    if sxx > 0.0 {
+        sxy / sxx
+    } else {
+        0.0
+    }
+}
+
 /// Mean and population standard deviation.
 pub fn mean_std(x: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
