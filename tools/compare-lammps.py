@@ -20,7 +20,8 @@ every particle touches its neighbours, as in a raceway's bed.
 
 Needs LAMMPS's `lmp` on the PATH (Debian and Ubuntu: `apt-get install lammps`) and a release build
 (`cargo build --release`). With `--threads T`, raceway runs T threads and LAMMPS T MPI ranks
-(`mpirun -np T`), or one rank when T is 1.
+(`mpirun -np T`), or one rank when T is 1. The ranks split the box across x and y only
+(`processors * * 1`): split in height, one rank would hold most of a settled bed.
 
 usage: tools/compare-lammps.py [--particles N] [--steps S] [--threads T] [--runs R]
                                [--packed] [--settle SETTLE] [--raceway PATH] [--keep DIR]
@@ -97,6 +98,7 @@ def write_lammps(work, spheres, box, steps):
     (work / "in.bed").write_text(f"""units si
 atom_style sphere
 boundary f f f
+processors * * 1
 comm_modify vel yes
 read_data bed.data
 pair_style gran/hooke/history {law(pair)}

@@ -527,6 +527,61 @@ mod tests {
             .any(|r| r.starts_with("no long-term fluctuation")));
     }
 
+    /// A scheduled run's holds and the blasts held both ways are tabled, each value in its
+    /// unit; a run at one blast has no such section.
+    #[test]
+    fn the_blast_schedule_is_tabled_hold_by_hold() {
+        use crate::hysteresis::{Hold, Hysteresis, Leg, Pair};
+        let dir = synthetic_run("report-schedule");
+        let (mut a, _) = analyze(&dir, &Options::default()).unwrap();
+        let path = dir.join("report.html");
+        write_run(&path, &a, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(!text.contains("Blast schedule"));
+        let hold = |from, to, leg, depth, drift| Hold {
+            blast_volume: 0.0106,
+            from,
+            to,
+            leg,
+            depth_mean: depth,
+            depth_std: 0.0021,
+            depth_drift: drift,
+            height_mean: 0.0512,
+            samples: 60,
+        };
+        a.hysteresis = Some(Hysteresis {
+            holds: vec![
+                hold(0.6, 1.2, Leg::Up, 0.0345, 0.0384),
+                hold(2.4, 3.0, Leg::Down, 0.0536, -0.0019),
+            ],
+            pairs: vec![Pair {
+                blast_volume: 0.0106,
+                depth_up: 0.0345,
+                depth_down: 0.0536,
+                down_minus_up: 0.0191,
+            }],
+            min_hold: 0.3,
+            settle_fraction: 0.5,
+        });
+        write_run(&path, &a, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("<h2>Blast schedule</h2>"));
+        assert!(text.contains("of at least 0.3 s, with the raceway over its last 50%"));
+        assert!(text.contains(
+            "<th>Held (s)</th><th>Blast (Nm³/s)</th><th>Leg</th><th>Depth (mm)</th>\
+             <th>Drift (mm/s)</th><th>Height (mm)</th>"
+        ));
+        for row in [
+            "<tr><td>0.6–1.2</td><td>0.0106</td><td>up</td><td>34.5 ± 2.1</td><td>38.4</td>\
+             <td>51.2</td></tr>",
+            "<tr><td>2.4–3</td><td>0.0106</td><td>down</td><td>53.6 ± 2.1</td><td>-1.9</td>\
+             <td>51.2</td></tr>",
+            "<tr><td>0.0106</td><td>34.5</td><td>53.6</td><td>19.1</td></tr>",
+        ] {
+            assert!(text.contains(row), "{row}");
+        }
+    }
+
     /// Without a probe, a raceway, a burden or a tuyere every value prints as a dash.
     #[test]
     fn missing_values_print_as_dashes() {

@@ -148,12 +148,19 @@ impl std::fmt::Display for CheckpointError {
             CheckpointError::NotACheckpoint(p) => {
                 write!(f, "{}: not a raceway checkpoint", p.display())
             }
-            CheckpointError::Format { path, found } => write!(
-                f,
-                "{}: checkpoint format {found}, this binary reads format {FORMAT} (and prepared \
-                 beds from format {OLDEST_BED_FORMAT})",
-                path.display()
-            ),
+            CheckpointError::Format { path, found } => {
+                let newer = if *found > FORMAT {
+                    ", written by a newer raceway: read it with that one"
+                } else {
+                    ""
+                };
+                write!(
+                    f,
+                    "{}: checkpoint format {found}, this binary reads format {FORMAT} (and \
+                     prepared beds from format {OLDEST_BED_FORMAT}){newer}",
+                    path.display()
+                )
+            }
             CheckpointError::Older { path, found } => write!(
                 f,
                 "{}: checkpoint format {found} was written by an older raceway, and this one \
@@ -267,17 +274,22 @@ fn parts<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parts<'a>, CheckpointError>
     })
 }
 
+/// The parts of a checkpoint in this binary's format. An older format that still serves as a
+/// bed is named as older from its format number alone, before the rest of its header is read.
+fn current_parts<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parts<'a>, CheckpointError> {
+    if let Some(found) = format_of(bytes).filter(|f| (OLDEST_BED_FORMAT..FORMAT).contains(f)) {
+        let path = path.to_path_buf();
+        return Err(CheckpointError::Older { path, found });
+    }
+    parts(path, bytes)
+}
+
 /// Reads the checkpoint at `path` to resume it: this format only, from this build unless
 /// `any_build`. The state is checked to fit together before anything steps it.
 pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
-    // The format number alone says "older", before the rest of an older header is read.
-    if let Some(found) = format_of(&bytes).filter(|&f| f != FORMAT && f >= OLDEST_BED_FORMAT) {
-        let path = path.to_path_buf();
-        return Err(CheckpointError::Older { path, found });
-    }
-    let parts = parts(path, &bytes)?;
+    let parts = current_parts(path, &bytes)?;
     let found = parts.build.unwrap_or_default();
     if !any_build && found != build() {
         let path = path.to_path_buf();
@@ -297,11 +309,7 @@ pub fn read(path: &Path, any_build: bool) -> Result<Checkpoint, CheckpointError>
 pub fn scenario(path: &Path) -> Result<(String, String), CheckpointError> {
     let corrupt = |e: String| CheckpointError::Corrupt(path.to_path_buf(), e);
     let bytes = std::fs::read(path).map_err(|e| CheckpointError::Io(path.to_path_buf(), e))?;
-    if let Some(found) = format_of(&bytes).filter(|f| (OLDEST_BED_FORMAT..FORMAT).contains(f)) {
-        let path = path.to_path_buf();
-        return Err(CheckpointError::Older { path, found });
-    }
-    let parts = parts(path, &bytes)?;
+    let parts = current_parts(path, &bytes)?;
     let (text, rest): (String, _) =
         postcard::take_from_bytes(parts.body).map_err(|e| corrupt(e.to_string()))?;
     let (file, _): (String, _) =
@@ -370,7 +378,8 @@ mod tests {
     /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
     /// 10 (checksum, version string first), 11 to 13 (build in the header), with whatever
     /// followed the particles left unread; a resume of the older ones is refused as older, and
-    /// format 4 is not read at all. The current format's scenario is read alone.
+    /// neither format 4 nor a newer one is read at all. The current format's scenario is read
+    /// alone.
     #[test]
     fn beds_are_read_from_every_format_since_5() {
         let sys = bed();
@@ -433,9 +442,20 @@ mod tests {
                 assert_eq!((text.as_str(), file.as_str()), ("text", "bed.toml"));
             }
         }
+        // A newer format is neither resumed nor read as a bed, and is named as newer.
+        std::fs::write(&path, file(FORMAT + 1, Some(build()), &new_body, true)).unwrap();
+        for e in [
+            read(&path, true).err().expect("a newer format resumes"),
+            scenario(&path).expect_err("a newer format's scenario is read"),
+            read_bed(&path).expect_err("a newer format is read as a bed"),
+        ] {
+            assert!(matches!(e, CheckpointError::Format { found, .. } if found == FORMAT + 1));
+            assert!(e.to_string().contains("written by a newer raceway"), "{e}");
+        }
         std::fs::write(&path, file(4, None, &old_body, false)).unwrap();
         let e = read_bed(&path).expect_err("format 4 is read");
         assert!(e.to_string().contains("checkpoint format 4"), "{e}");
+        assert!(!e.to_string().contains("newer"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
