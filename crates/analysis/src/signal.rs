@@ -18,18 +18,12 @@ pub fn detrend(x: &[f64]) -> Vec<f64> {
     if n < 2 {
         return vec![0.0; n];
     }
-    let mean_i = (n - 1) as f64 / 2.0;
-    let mean_x = x.iter().sum::<f64>() / n as f64;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, &v) in x.iter().enumerate() {
-        let di = i as f64 - mean_i;
-        sxy += di * (v - mean_x);
-        sxx += di * di;
-    }
-    let slope = sxy / sxx;
+    let index: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let slope = slope(&index, x);
+    let (mean_i, mean_x) = ((n - 1) as f64 / 2.0, x.iter().sum::<f64>() / n as f64);
     x.iter()
-        .enumerate()
-        .map(|(i, &v)| v - mean_x - slope * (i as f64 - mean_i))
+        .zip(&index)
+        .map(|(&v, &i)| v - mean_x - slope * (i - mean_i))
         .collect()
 }
 
