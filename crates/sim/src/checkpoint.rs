@@ -376,7 +376,7 @@ mod tests {
     }
 
     /// A bed is read from the body layouts of formats 9 (no checksum, version string first),
-    /// 10 (checksum, version string first), 11 to 13 (build in the header), with whatever
+    /// 10 (checksum, version string first), 11 to 14 (build in the header), with whatever
     /// followed the particles left unread; a resume of the older ones is refused as older, and
     /// neither format 4 nor a newer one is read at all. The current format's scenario is read
     /// alone.
