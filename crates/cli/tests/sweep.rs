@@ -226,6 +226,7 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     );
     let csv_again = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
     assert_eq!(csv_again, csv);
+    defaults_written_out_are_the_same_study(&sweep, &args, &cases[0]);
 
     // A new analysis window runs nothing again but analyses every case anew, on disk too.
     fs::write(&sweep, slot_study().replace("from = 0.01", "from = 0.015")).unwrap();
@@ -262,6 +263,35 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     assert_eq!(new["format"], format);
 
     kept_runs_of_another_scenario_are_refused(&sweep, &args, &cases);
+}
+
+/// The study with its defaults written out (the step at t_c/50 of its particles, the blast
+/// temperature, the discharge's start, the fed particles' diameter) asks for the same runs, so
+/// nothing runs again; a step a tenth smaller is another study, refused naming `run.dt`.
+fn defaults_written_out_are_the_same_study(sweep: &Path, args: &[&str], case: &Path) {
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["scenario"]["run"]["dt"].is_null(), "{summary}");
+    let dt = summary["derived"]["dt"].as_f64().unwrap();
+    let written = |dt: f64| {
+        let set = format!(
+            "\"run.dt\" = {dt:?}\n\"gas.inlet.0.temperature\" = 293.15\n\
+             \"discharge.0.start\" = 0.0\n\"feed.0.diameter\" = 0.006\n[axes]"
+        );
+        slot_study().replace("[axes]", &set)
+    };
+    fs::write(sweep, written(dt)).unwrap();
+    let out = raceway(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    fs::write(sweep, written(0.9 * dt)).unwrap();
+    let out = raceway(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("run.dt: "), "{stderr}");
+    assert!(!stderr.contains("started"), "nothing runs: {stderr}");
+    fs::write(sweep, slot_study()).unwrap();
 }
 
 /// A kept case of another scenario than the study now asks for stops the sweep before anything

@@ -43,10 +43,7 @@ pub(crate) fn blast_numbers(
 ) -> (Vec<TuyereNumbers>, Option<f64>, f64) {
     let tuyeres = setup.map_or_else(Vec::new, |g| tuyere_numbers(sc, g));
     let full_blast = sc.full_blast();
-    let margin = sc
-        .output
-        .efficiency_margin
-        .unwrap_or(crate::efficiency::DEFAULT_MARGIN);
+    let margin = sc.output.margin();
     (tuyeres, full_blast, margin)
 }
 

@@ -11,10 +11,6 @@ use crate::scenario::Scenario;
 use dem::System;
 use serde::{Deserialize, Serialize};
 
-/// Default settling margin after full blast before the default window opens, s
-/// (`output.efficiency_margin`): the laboratory raceway forms within about 0.2 s of full blast.
-pub const DEFAULT_MARGIN: f64 = 0.2;
-
 /// The window of eq. 17, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Window {
@@ -74,7 +70,7 @@ pub fn window(sc: &Scenario) -> Result<Window, NoWindow> {
             to: to.min(end),
         }),
         None => {
-            let margin = sc.output.efficiency_margin.unwrap_or(DEFAULT_MARGIN);
+            let margin = sc.output.margin();
             if full_blast + margin >= end {
                 return Err(NoWindow::DefaultEmpty {
                     full_blast,
@@ -328,7 +324,7 @@ friction = 0.3
                 end,
             }) => {
                 assert!((full_blast - 0.3).abs() < 1e-15);
-                assert_eq!((margin, end), (DEFAULT_MARGIN, 0.45));
+                assert_eq!((margin, end), (crate::scenario::DEFAULT_MARGIN, 0.45));
             }
             w => panic!("{w:?}"),
         }

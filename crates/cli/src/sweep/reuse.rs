@@ -99,8 +99,9 @@ impl Check<'_> {
                 self.dir.display()
             );
         };
-        let kept = kept(&self.dir).map_err(warn).ok()?;
-        let asked = to_value(self.asked);
+        let mut kept = kept(&self.dir).map_err(warn).ok()?;
+        let mut asked = to_value(self.asked);
+        same_step(&mut kept, &mut asked, || step_of_run(&self.dir));
         let this = format!("{} was", self.dir.display());
         if let Some(d) = later_end(&kept, &asked) {
             return Some((d, this));
@@ -167,19 +168,73 @@ fn bed_difference(
     let of = |p: &str| {
         from_checkpoint(Path::new(p)).map_err(|e| format!("the bed it began from, {p}: {e}"))
     };
-    let kept_run = of(&path)?;
+    let mut kept_run = of(&path)?;
     // A bed is made before the blast, so what matters only after it is left out.
-    let asked_run = match (prep, asked_bed) {
+    let mut asked_run = match (prep, asked_bed) {
         (Some(p), _) => p.run.clone(),
         (None, Some(b)) => of(&b)?,
         (None, None) => asked.clone(),
     };
+    same_step(&mut kept_run, &mut asked_run, || {
+        step_of_checkpoint(Path::new(&path))
+    });
     let words = format!("{} began from the bed {path}, which was", dir.display());
     Ok(difference("", &kept_run, &asked_run, plan::after_blast).map(|d| (d, words)))
 }
 
+/// A scenario with its defaults written out ([`Scenario::resolved`]), so that a key left out
+/// and the same key set to its default's value compare equal.
 fn to_value(sc: &Scenario) -> Value {
-    serde_json::to_value(sc).expect("a scenario serialises")
+    serde_json::to_value(sc.resolved()).expect("a scenario serialises")
+}
+
+/// The time step a run ran at and its shortest contact time t_c, s.
+struct Step {
+    dt: f64,
+    contact_time: f64,
+}
+
+/// Where one side leaves `run.dt` to its default (t_c/50 of its particles) and the other writes
+/// it, both get the step they run at: the kept run's as it ran (`step`), the other's as written
+/// or t_c/50 of the kept run's t_c. Where the two differ in anything that sets t_c, that
+/// difference is still found: the particles and contact laws sort before `run` and are named
+/// first, and the bed is compared apart. Without a step to read, the two are compared as
+/// written.
+fn same_step(kept: &mut Value, asked: &mut Value, step: impl FnOnce() -> Option<Step>) {
+    let given = |v: &Value| v["run"]["dt"].is_number();
+    if given(kept) == given(asked) {
+        return;
+    }
+    let Some(s) = step() else {
+        return;
+    };
+    kept["run"]["dt"] = s.dt.into();
+    if !given(asked) {
+        asked["run"]["dt"] = (s.contact_time / sim::build::STEPS_PER_CONTACT).into();
+    }
+}
+
+/// The step of the run in `dir`, from its summary's derived numbers, else its checkpoint's.
+fn step_of_run(dir: &Path) -> Option<Step> {
+    let from_summary = || {
+        let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+        let summary: Value = serde_json::from_str(&text).ok()?;
+        let d = &summary["derived"];
+        Some(Step {
+            dt: d["dt"].as_f64()?,
+            contact_time: d["contact_time"].as_f64()?,
+        })
+    };
+    from_summary().or_else(|| step_of_checkpoint(&dir.join(sim::checkpoint::FILE)))
+}
+
+/// The step of the run that wrote the checkpoint at `path`, read whole, from any build.
+fn step_of_checkpoint(path: &Path) -> Option<Step> {
+    let d = sim::checkpoint::read(path, true).ok()?.run.derived;
+    Some(Step {
+        dt: d.dt,
+        contact_time: d.contact_time,
+    })
 }
 
 /// The scenario a checkpoint of this format was written under, read by this build.
@@ -400,5 +455,32 @@ mod tests {
         let mut other = asked;
         other["run"]["dt"] = json!(2e-5);
         assert_eq!(diff(kept, other).unwrap().0, "run.dt");
+    }
+
+    /// A step left to its default compares as the t_c/50 the kept run's particles give; with
+    /// nothing to read it from, as written.
+    #[test]
+    fn a_step_left_to_its_default_reads_as_the_step_it_runs_at() {
+        let run = |dt: Value| json!({"run": {"dt": dt}});
+        let ran = |dt: f64| {
+            move || {
+                Some(Step {
+                    dt,
+                    contact_time: 1e-4,
+                })
+            }
+        };
+        let (mut k, mut a) = (run(Value::Null), run(json!(2e-6)));
+        same_step(&mut k, &mut a, ran(2e-6));
+        assert_eq!(diff(k, a), None);
+        let (mut k, mut a) = (run(json!(3e-6)), run(Value::Null));
+        same_step(&mut k, &mut a, ran(3e-6));
+        assert_eq!(
+            diff(k, a),
+            Some(("run.dt".into(), "3e-6".into(), "2e-6".into()))
+        );
+        let (mut k, mut a) = (run(Value::Null), run(json!(2e-6)));
+        same_step(&mut k, &mut a, || None);
+        assert_eq!(diff(k, a).unwrap().0, "run.dt");
     }
 }

@@ -10,6 +10,7 @@
 mod error;
 mod gas;
 mod overrides;
+mod resolved;
 mod source;
 mod sources;
 mod validate;
@@ -275,7 +276,7 @@ pub struct Output {
     /// full blast plus `efficiency_margin` to the end of the run.
     pub efficiency_window: Option<[f64; 2]>,
     /// s after full blast before the default window opens; `None`:
-    /// [`crate::efficiency::DEFAULT_MARGIN`].
+    /// [`DEFAULT_MARGIN`].
     pub efficiency_margin: Option<f64>,
     /// Voidage above which a gas cell belongs to the raceway cavity.
     pub raceway_voidage: f64,
@@ -334,6 +335,17 @@ impl Default for Output {
             checkpoint_interval: 0.0,
         }
         .into()
+    }
+}
+
+/// Default settling margin after full blast before the default efficiency window opens, s
+/// (`output.efficiency_margin`): the laboratory raceway forms within about 0.2 s of full blast.
+pub const DEFAULT_MARGIN: f64 = 0.2;
+
+impl Output {
+    /// The settling margin before the default efficiency window opens, with its default, s.
+    pub fn margin(&self) -> f64 {
+        self.efficiency_margin.unwrap_or(DEFAULT_MARGIN)
     }
 }
 

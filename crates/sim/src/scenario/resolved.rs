@@ -1,0 +1,188 @@
+//! The scenario with each optional key's default written out, so that two scenarios that ask
+//! for the same run compare equal however they were written: a key left out and the same key
+//! set to its default's value are one physics.
+
+use super::{FaceContact, Scenario};
+
+impl Scenario {
+    /// This scenario with every default that the scenario alone decides filled in, from the same
+    /// accessors the run reads:
+    /// - the drag diameter and the inserts', fills' and feeds' diameters (`particles.diameter`);
+    /// - each face's contact constants (`contact.wall`'s), a face then equal to the wall left
+    ///   out;
+    /// - a tuyere's blast temperature, each sink's start and each consume's zone;
+    /// - the efficiency window's margin, when no window is given.
+    ///
+    /// The time step is not filled: its default, t_c/50, needs the particles' masses, which a
+    /// prepared bed holds (a run's `derived.dt` says what it ran at).
+    pub fn resolved(&self) -> Scenario {
+        let mut sc = self.clone();
+        let d = sc.particles.diameter;
+        sc.particles.drag_diameter = Some(self.drag_diameter());
+        for i in &mut sc.particles.insert {
+            i.diameter.get_or_insert(d);
+        }
+        for f in &mut sc.particles.fill {
+            f.diameter.get_or_insert(d);
+        }
+        for f in &mut sc.feeds {
+            f.diameter.get_or_insert(d);
+        }
+        let wall = sc.contact.wall;
+        sc.contact.face = (super::Face::ALL.iter())
+            .filter(|f| self.contact.face.contains_key(f.name()))
+            .map(|&f| (f, self.contact.wall_on(f)))
+            .filter(|(_, c)| *c != wall)
+            .map(|(f, c)| {
+                let own = FaceContact {
+                    stiffness: Some(c.stiffness),
+                    restitution: Some(c.restitution),
+                    friction: Some(c.friction),
+                    stiffness_ratio: Some(c.stiffness_ratio),
+                };
+                (f.name().to_owned(), own)
+            })
+            .collect();
+        for inlet in sc.gas.iter_mut().flat_map(|g| g.inlet.iter_mut()) {
+            if inlet.is_tuyere() {
+                inlet.temperature = Some(inlet.temperature());
+            }
+        }
+        for (k, s) in sc.discharges.iter_mut().enumerate() {
+            s.start = Some(self.sink_start(&self.discharges[k], false));
+        }
+        for (k, s) in sc.consumes.iter_mut().enumerate() {
+            s.start = Some(self.sink_start(&self.consumes[k], true));
+            s.zone = Some(self.consume_zone(&self.consumes[k]));
+        }
+        if sc.output.efficiency_window.is_none() {
+            sc.output.efficiency_margin = Some(sc.output.margin());
+        }
+        sc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::parse_str;
+    use serde_json::Value;
+
+    const BASE: &str = r#"
+[run]
+end_time = 1.0
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [0.5, 0.05, 0.9]
+
+[particles]
+diameter = 0.006
+density = 1000.0
+
+[[particles.fill]]
+min = [0.0, 0.0, 0.0]
+max = [0.5, 0.05, 0.5]
+count = 100
+
+[contact.particle]
+stiffness = 1.6e4
+restitution = 0.9
+friction = 0.3
+
+[contact.wall]
+stiffness = 1.6e4
+restitution = 0.9
+friction = 0.3
+
+[gas]
+density = 1.205
+viscosity = 1.81e-5
+cells = [50, 5, 90]
+
+[[gas.inlet]]
+face = "x-"
+center = [0.0, 0.025, 0.105]
+diameter = 0.008
+blast_volume = 1.33e-2
+start = 0.6
+ramp = 0.2
+
+[[gas.outlet]]
+face = "z+"
+pressure = 0.0
+
+[[consume]]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.05, 0.3]
+rate = 1e-3
+
+[[discharge]]
+min = [0.05, 0.0, 0.0]
+max = [0.15, 0.05, 0.02]
+rate = 8.0e-3
+
+[output]
+series_interval = 1e-3
+"#;
+
+    fn resolved(extra: &str) -> Value {
+        let sc = parse_str("t.toml", &format!("{BASE}{extra}"), &[]).unwrap();
+        serde_json::to_value(sc.resolved()).unwrap()
+    }
+
+    #[test]
+    fn a_default_written_out_reads_as_the_key_left_out() {
+        let plain = resolved("");
+        let written = resolved(
+            r#"
+[contact.face."y-"]
+friction = 0.3
+restitution = 0.9
+"#,
+        );
+        assert_eq!(plain, written);
+        let sets = |s: &[&str]| {
+            let sets: Vec<String> = s.iter().map(|s| s.to_string()).collect();
+            let sc = parse_str("t.toml", BASE, &sets).unwrap();
+            serde_json::to_value(sc.resolved()).unwrap()
+        };
+        let spelt = sets(&[
+            "particles.drag_diameter=0.006",
+            "particles.fill.0.diameter=0.006",
+            "gas.inlet.0.temperature=293.15",
+            "consume.0.start=0.6",
+            "consume.0.zone=\"raceway\"",
+            "discharge.0.start=0.0",
+            "output.efficiency_margin=0.2",
+        ]);
+        assert_eq!(plain, spelt);
+    }
+
+    #[test]
+    fn the_defaults_are_the_values_the_run_reads() {
+        let v = resolved("");
+        assert_eq!(v["particles"]["drag_diameter"], 0.006);
+        assert_eq!(v["particles"]["fill"][0]["diameter"], 0.006);
+        assert_eq!(v["gas"]["inlet"][0]["temperature"], 293.15);
+        assert_eq!(v["consume"][0]["start"], 0.6);
+        assert_eq!(v["consume"][0]["zone"], "raceway");
+        assert_eq!(v["discharge"][0]["start"], 0.0);
+        assert_eq!(v["output"]["efficiency_margin"], 0.2);
+        assert_eq!(v["contact"]["face"], serde_json::json!({}));
+    }
+
+    #[test]
+    fn a_face_that_differs_from_the_wall_keeps_all_its_constants() {
+        let v = resolved(
+            r#"
+[contact.face."y+"]
+friction = 0.0
+"#,
+        );
+        let face = &v["contact"]["face"]["y+"];
+        assert_eq!(face["friction"], 0.0);
+        assert_eq!(face["restitution"], 0.9);
+        assert_eq!(face["stiffness"], 1.6e4);
+        assert_eq!(v["contact"]["face"].as_object().unwrap().len(), 1);
+    }
+}
