@@ -552,7 +552,27 @@ fn followers_move_with_their_axis() {
         stdout.contains("the follower `contact.particle.friction` may change the bed"),
         "{stdout}"
     );
+    assert!(stdout.contains("each case runs from t = 0\n"), "{stdout}");
     assert!(!out_dir.join("prep.slurm").exists());
+    // With a bed named for every case, the cases begin from it.
+    let sweep = dir.join("bed.toml");
+    let bed = dir.join("bed/checkpoint.bin");
+    let text = slot_study()
+        .replace(
+            "[axes]",
+            &format!(
+                "\"particles.from_checkpoint\" = '{}'\n[axes]",
+                bed.display()
+            ),
+        )
+        .replace(
+            "[analysis]",
+            "[with.\"gas.inlet.0.blast_volume\"]\n\"run.seed\" = [1, 2]\n[analysis]",
+        );
+    fs::write(&sweep, text).unwrap();
+    let stdout = emit_slurm(&sweep, &dir.join("bed"));
+    let words = format!("each case runs from the bed it names, {}\n", bed.display());
+    assert!(stdout.contains(&words), "{stdout}");
 }
 
 /// True for a sweep file: a `base` key before any table.

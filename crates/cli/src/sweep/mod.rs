@@ -179,8 +179,24 @@ fn announce(plan: &Plan, jobs: usize) {
             p.end_time,
             plan.prep_dir().display()
         ),
-        (None, Some(why)) => eprintln!("preparation not shared: {why}; each case runs from t = 0"),
+        (None, Some(why)) => eprintln!(
+            "preparation not shared: {why}; each case runs {}",
+            own_start(plan)
+        ),
         (None, None) => {}
+    }
+}
+
+/// Where the cases begin without a shared preparation: at t = 0, or from the bed they name.
+pub(crate) fn own_start(plan: &Plan) -> String {
+    let bed = |c: &CasePlan| c.scenario.particles.from_checkpoint.clone();
+    let first = plan.cases.first().and_then(bed);
+    match first {
+        None if plan.cases.iter().all(|c| bed(c).is_none()) => "from t = 0".into(),
+        Some(b) if plan.cases.iter().all(|c| bed(c).as_ref() == Some(&b)) => {
+            format!("from the bed it names, {b}")
+        }
+        _ => "from t = 0 or from the bed it names".into(),
     }
 }
 

@@ -38,7 +38,10 @@ pub fn emit(plan: &Plan, exe: &Path) -> ExitCode {
         println!("  jid=$(sbatch --parsable {prep}); sbatch --dependency=afterok:$jid {sweep}");
     } else {
         if let Some(why) = &plan.not_shared {
-            println!("preparation not shared: {why}");
+            println!(
+                "preparation not shared: {why}; each case runs {}",
+                super::own_start(plan)
+            );
         }
         println!("submit with:");
         println!("  sbatch {sweep}");
