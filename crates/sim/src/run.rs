@@ -594,7 +594,8 @@ fn write_summary(
         "efficiency_reason": eta.reason,
         "efficiency_ledger": eta.ledger,
         "derived": &derived,
-        "scenario": sc,
+        // With its defaults written out, so that a later build reads this build's defaults.
+        "scenario": sc.resolved(),
     });
     write_json(&out.join("summary.json"), &summary)
 }

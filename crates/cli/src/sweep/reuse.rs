@@ -25,7 +25,25 @@ struct Difference {
 /// The study's shared preparation: its checkpoint and the scenario that writes it.
 struct Bed {
     path: PathBuf,
-    run: Value,
+    run: Spelt,
+}
+
+/// A scenario as written and with its defaults written out ([`Scenario::resolved`]). Whether
+/// two differ is decided on the second; which key to name, on the first.
+#[derive(Clone)]
+struct Spelt {
+    written: Value,
+    resolved: Value,
+}
+
+impl Spelt {
+    fn of(sc: &Scenario) -> Spelt {
+        let value = |sc: &Scenario| serde_json::to_value(sc).expect("a scenario serialises");
+        Spelt {
+            written: value(sc),
+            resolved: value(&sc.resolved()),
+        }
+    }
 }
 
 /// One kept run to check: its directory, the scenario asked of it, the shared preparation its
@@ -44,7 +62,7 @@ struct Check<'a> {
 pub fn conflicts(plan: &Plan) -> Vec<String> {
     let bed = plan.prep.as_ref().map(|p| Bed {
         path: plan.prep_dir().join(sim::checkpoint::FILE),
-        run: to_value(&p.scenario),
+        run: Spelt::of(&p.scenario),
     });
     let mut checks = Vec::new();
     let fresh = |dir: &Path, end: f64| results::state(dir, end) == State::Fresh;
@@ -100,13 +118,13 @@ impl Check<'_> {
             );
         };
         let mut kept = kept(&self.dir).map_err(warn).ok()?;
-        let mut asked = to_value(self.asked);
+        let mut asked = Spelt::of(self.asked);
         same_step(&mut kept, &mut asked, || step_of_run(&self.dir));
         let this = format!("{} was", self.dir.display());
-        if let Some(d) = later_end(&kept, &asked) {
+        if let Some(d) = later_end(&kept.written, &asked.written) {
             return Some((d, this));
         }
-        if let Some(d) = difference("", &kept, &asked, self.skip) {
+        if let Some(d) = first_difference(&kept, &asked, self.skip) {
             return Some((d, this));
         }
         bed_difference(&self.dir, &kept, &asked, self.prep)
@@ -135,12 +153,12 @@ fn later_end(kept: &Value, asked: &Value) -> Option<Difference> {
 /// say what was run with it.
 fn bed_difference(
     dir: &Path,
-    kept: &Value,
-    asked: &Value,
+    kept: &Spelt,
+    asked: &Spelt,
     prep: Option<&Bed>,
 ) -> Result<Option<(Difference, String)>, String> {
-    let bed = |sc: &Value| {
-        sc["particles"]["from_checkpoint"]
+    let bed = |sc: &Spelt| {
+        sc.written["particles"]["from_checkpoint"]
             .as_str()
             .map(str::to_owned)
     };
@@ -179,13 +197,7 @@ fn bed_difference(
         step_of_checkpoint(Path::new(&path))
     });
     let words = format!("{} began from the bed {path}, which was", dir.display());
-    Ok(difference("", &kept_run, &asked_run, plan::after_blast).map(|d| (d, words)))
-}
-
-/// A scenario with its defaults written out ([`Scenario::resolved`]), so that a key left out
-/// and the same key set to its default's value compare equal.
-fn to_value(sc: &Scenario) -> Value {
-    serde_json::to_value(sc.resolved()).expect("a scenario serialises")
+    Ok(first_difference(&kept_run, &asked_run, plan::after_blast).map(|d| (d, words)))
 }
 
 /// The time step a run ran at and its shortest contact time t_c, s.
@@ -195,22 +207,22 @@ struct Step {
 }
 
 /// Where one side leaves `run.dt` to its default (t_c/50 of its particles) and the other writes
-/// it, both get the step they run at: the kept run's as it ran (`step`), the other's as written
-/// or t_c/50 of the kept run's t_c. Where the two differ in anything that sets t_c, that
-/// difference is still found: the particles and contact laws sort before `run` and are named
-/// first, and the bed is compared apart. Without a step to read, the two are compared as
-/// written.
-fn same_step(kept: &mut Value, asked: &mut Value, step: impl FnOnce() -> Option<Step>) {
+/// it, both resolved forms get the step they run at: the kept run's as it ran (`step`), the
+/// other's as written or t_c/50 of the kept run's t_c. That t_c is the other side's too only if
+/// the particles, the contact laws and the bed are the same; where they are not, that
+/// difference is found as well (a different bed by [`bed_difference`]), though `run.dt` may be
+/// the key named. Without a step to read, the two are compared as written.
+fn same_step(kept: &mut Spelt, asked: &mut Spelt, step: impl FnOnce() -> Option<Step>) {
     let given = |v: &Value| v["run"]["dt"].is_number();
-    if given(kept) == given(asked) {
+    if given(&kept.written) == given(&asked.written) {
         return;
     }
     let Some(s) = step() else {
         return;
     };
-    kept["run"]["dt"] = s.dt.into();
-    if !given(asked) {
-        asked["run"]["dt"] = (s.contact_time / sim::build::STEPS_PER_CONTACT).into();
+    kept.resolved["run"]["dt"] = s.dt.into();
+    if !given(&asked.written) {
+        asked.resolved["run"]["dt"] = (s.contact_time / sim::build::STEPS_PER_CONTACT).into();
     }
 }
 
@@ -238,18 +250,19 @@ fn step_of_checkpoint(path: &Path) -> Option<Step> {
 }
 
 /// The scenario a checkpoint of this format was written under, read by this build.
-fn from_checkpoint(path: &Path) -> Result<Value, String> {
+fn from_checkpoint(path: &Path) -> Result<Spelt, String> {
     let (text, file) = sim::checkpoint::scenario(path).map_err(|e| e.to_string())?;
     let sc = scenario::parse_str(&file, &text, &[])
         .map_err(|e| format!("its checkpoint's scenario does not load: {e}"))?;
-    Ok(to_value(&sc))
+    Ok(Spelt::of(&sc))
 }
 
 /// The scenario the run in `dir` was run under: from its summary, whose values are those the
-/// writing build filled in (so a default changed since shows), read back by this build so that
-/// a key added since takes its default; else from its checkpoint (a run stopped before it wrote
-/// a summary), its text parsed by this build.
-fn kept(dir: &Path) -> Result<Value, String> {
+/// writing build filled in (so a default changed since shows; a summary written before
+/// summaries held the resolved scenario takes this build's optional defaults), read back by this
+/// build so that a key added since takes its default; else from its checkpoint (a run stopped
+/// before it wrote a summary), its text parsed by this build.
+fn kept(dir: &Path) -> Result<Spelt, String> {
     let summary = from_summary(dir);
     summary.or_else(|s| {
         from_checkpoint(&dir.join(sim::checkpoint::FILE))
@@ -257,7 +270,7 @@ fn kept(dir: &Path) -> Result<Value, String> {
     })
 }
 
-fn from_summary(dir: &Path) -> Result<Value, String> {
+fn from_summary(dir: &Path) -> Result<Spelt, String> {
     let text = std::fs::read_to_string(dir.join("summary.json"))
         .map_err(|e| format!("summary.json: {e}"))?;
     let summary: Value =
@@ -269,7 +282,32 @@ fn from_summary(dir: &Path) -> Result<Value, String> {
     sc.remove("name");
     let sc: Scenario = serde_json::from_value(Value::Object(sc))
         .map_err(|e| format!("summary.json's scenario does not read: {e}"))?;
-    Ok(to_value(&sc))
+    Ok(Spelt::of(&sc))
+}
+
+/// The first difference of two scenarios. Whether they differ is decided on their resolved
+/// forms; the key named is the first where the forms as written differ and the resolved ones
+/// do too, so that a changed `particles.diameter` is named rather than a feed's diameter that
+/// follows it by default.
+fn first_difference(kept: &Spelt, asked: &Spelt, skip: fn(&str) -> bool) -> Option<Difference> {
+    let mut real = |d: Difference| {
+        let (k, a) = (at(&kept.resolved, &d.key), at(&asked.resolved, &d.key));
+        difference(&d.key, k, a, skip)
+    };
+    find_difference("", &kept.written, &asked.written, skip, &mut real)
+        .or_else(|| difference("", &kept.resolved, &asked.resolved, skip))
+}
+
+/// The value at a dotted key, null where there is none.
+fn at<'a>(v: &'a Value, key: &str) -> &'a Value {
+    static NULL: Value = Value::Null;
+    key.split('.')
+        .try_fold(v, |v, k| match v {
+            Value::Object(m) => m.get(k),
+            Value::Array(a) => k.parse::<usize>().ok().and_then(|i| a.get(i)),
+            _ => None,
+        })
+        .unwrap_or(&NULL)
 }
 
 /// The first key, dotted as `--set` writes it, where `kept` and `asked` differ, leaving out
@@ -280,6 +318,17 @@ fn difference(
     kept: &Value,
     asked: &Value,
     skip: fn(&str) -> bool,
+) -> Option<Difference> {
+    find_difference(key, kept, asked, skip, &mut Some)
+}
+
+/// As [`difference`], the first difference that `accept` turns into the one to report.
+fn find_difference(
+    key: &str,
+    kept: &Value,
+    asked: &Value,
+    skip: fn(&str) -> bool,
+    accept: &mut dyn FnMut(Difference) -> Option<Difference>,
 ) -> Option<Difference> {
     if FREE.contains(&key) || (!key.is_empty() && skip(key)) {
         return None;
@@ -299,16 +348,17 @@ fn difference(
             keys.into_iter().find_map(|k| {
                 let null = Value::Null;
                 let (x, y) = (a.get(k).unwrap_or(&null), b.get(k).unwrap_or(&null));
-                difference(&join(k), x, y, skip)
+                find_difference(&join(k), x, y, skip, accept)
             })
         }
         (Value::Array(a), Value::Array(b))
             if a.len() == b.len() && a.iter().chain(b).any(compound) =>
         {
-            (0..a.len()).find_map(|i| difference(&join(&i.to_string()), &a[i], &b[i], skip))
+            (0..a.len())
+                .find_map(|i| find_difference(&join(&i.to_string()), &a[i], &b[i], skip, accept))
         }
         _ if same(kept, asked) => None,
-        _ => Some(Difference {
+        _ => accept(Difference {
             key: key.to_owned(),
             kept: shown(kept),
             asked: shown(asked),
@@ -361,6 +411,48 @@ mod tests {
         difference("", &kept, &asked, |_| false).map(|d| (d.key, d.kept, d.asked))
     }
 
+    /// A scenario whose defaults are all written already.
+    fn plain(v: Value) -> Spelt {
+        Spelt {
+            written: v.clone(),
+            resolved: v,
+        }
+    }
+
+    fn named(kept: &Spelt, asked: &Spelt) -> Option<(String, String, String)> {
+        first_difference(kept, asked, |_| false).map(|d| (d.key, d.kept, d.asked))
+    }
+
+    /// The difference is decided on the resolved forms and named by the key as written: a
+    /// changed diameter is named, not the feed's diameter that follows it; a default spelt
+    /// out is no difference.
+    #[test]
+    fn the_key_named_is_the_one_written() {
+        let spelt = |d: f64, feed: Value| Spelt {
+            written: json!({"feed": [{"diameter": feed}], "particles": {"diameter": d}}),
+            resolved: json!({"feed": [{"diameter": feed.as_f64().unwrap_or(d)}],
+                "particles": {"diameter": d}}),
+        };
+        assert_eq!(
+            named(&spelt(0.006, Value::Null), &spelt(0.008, Value::Null)),
+            Some(("particles.diameter".into(), "0.006".into(), "0.008".into()))
+        );
+        assert_eq!(
+            named(&spelt(0.006, Value::Null), &spelt(0.006, json!(0.006))),
+            None
+        );
+        let written = spelt(0.006, json!(0.004));
+        assert_eq!(
+            named(&spelt(0.006, Value::Null), &written),
+            Some(("feed.0.diameter".into(), "0.006".into(), "0.004".into()))
+        );
+        let face = |friction: Value| Spelt {
+            written: json!({"contact": {"face": {"y-": {"friction": friction}}}}),
+            resolved: json!({"contact": {"face": {}}}),
+        };
+        assert_eq!(named(&face(json!(0.3)), &face(Value::Null)), None);
+    }
+
     #[test]
     fn the_first_differing_key_is_named_with_both_values() {
         let kept = json!({"gas": {"inlet": [{"diameter": 0.1, "center": [0.0, 0.2, 0.5]}]}});
@@ -397,11 +489,12 @@ mod tests {
         let from = |p: &str| json!({"particles": {"from_checkpoint": p}});
         let prep = Bed {
             path: PathBuf::from("/study/prep/checkpoint.bin"),
-            run: json!({}),
+            run: plain(json!({})),
         };
         let dir = Path::new("/study/cases/a");
         let d = |kept: &Value, asked: &Value, prep: Option<&Bed>| {
-            bed_difference(dir, kept, asked, prep).map(|d| d.map(|(d, _)| d.key))
+            bed_difference(dir, &plain(kept.clone()), &plain(asked.clone()), prep)
+                .map(|d| d.map(|(d, _)| d.key))
         };
         assert_eq!(d(&at_zero, &at_zero, Some(&prep)), Ok(None));
         assert_eq!(d(&at_zero, &at_zero, None), Ok(None));
@@ -461,7 +554,7 @@ mod tests {
     /// nothing to read it from, as written.
     #[test]
     fn a_step_left_to_its_default_reads_as_the_step_it_runs_at() {
-        let run = |dt: Value| json!({"run": {"dt": dt}});
+        let run = |dt: Value| plain(json!({"run": {"dt": dt}}));
         let ran = |dt: f64| {
             move || {
                 Some(Step {
@@ -472,15 +565,15 @@ mod tests {
         };
         let (mut k, mut a) = (run(Value::Null), run(json!(2e-6)));
         same_step(&mut k, &mut a, ran(2e-6));
-        assert_eq!(diff(k, a), None);
+        assert_eq!(named(&k, &a), None);
         let (mut k, mut a) = (run(json!(3e-6)), run(Value::Null));
         same_step(&mut k, &mut a, ran(3e-6));
         assert_eq!(
-            diff(k, a),
+            named(&k, &a),
             Some(("run.dt".into(), "3e-6".into(), "2e-6".into()))
         );
         let (mut k, mut a) = (run(Value::Null), run(json!(2e-6)));
         same_step(&mut k, &mut a, || None);
-        assert_eq!(diff(k, a).unwrap().0, "run.dt");
+        assert_eq!(named(&k, &a).unwrap().0, "run.dt");
     }
 }

@@ -1,22 +1,24 @@
-//! The scenario with each optional key's default written out, so that two scenarios that ask
-//! for the same run compare equal however they were written: a key left out and the same key
-//! set to its default's value are one physics.
+//! The scenario with each optional key's default written out, so that a key left out and the
+//! same key set to its default's value compare equal: they are one physics.
 
 use super::{FaceContact, Scenario};
 
 impl Scenario {
-    /// This scenario with every default that the scenario alone decides filled in, from the same
-    /// accessors the run reads:
+    /// This scenario with every default that the scenario alone decides filled in, with the
+    /// values the run takes (the tests build both and compare):
     /// - the drag diameter and the inserts', fills' and feeds' diameters (`particles.diameter`);
     /// - each face's contact constants (`contact.wall`'s), a face then equal to the wall left
     ///   out;
     /// - a tuyere's blast temperature, each sink's start and each consume's zone;
-    /// - the efficiency window's margin, when no window is given.
+    /// - the efficiency window's margin, when no window is given;
+    /// - the walls in face order, since only which faces are walls matters.
     ///
     /// The time step is not filled: its default, t_c/50, needs the particles' masses, which a
     /// prepared bed holds (a run's `derived.dt` says what it ran at).
     pub fn resolved(&self) -> Scenario {
         let mut sc = self.clone();
+        sc.domain.walls.sort_by_key(|f| f.index());
+        sc.domain.walls.dedup();
         let d = sc.particles.diameter;
         sc.particles.drag_diameter = Some(self.drag_diameter());
         for i in &mut sc.particles.insert {
@@ -158,8 +160,49 @@ restitution = 0.9
         assert_eq!(plain, spelt);
     }
 
+    /// The resolved scenario builds the same model: the same particles, the same derived
+    /// numbers (step, tuyere, efficiency margin) and the same gas.
     #[test]
-    fn the_defaults_are_the_values_the_run_reads() {
+    fn the_resolved_scenario_builds_the_same_model() {
+        let sc = parse_str(
+            "t.toml",
+            &format!("{BASE}\n[[feed]]\nmin = [0.0, 0.0, 0.6]\nmax = [0.5, 0.05, 0.7]\nstock_level = 0.6\n"),
+            &[],
+        )
+        .unwrap();
+        let (a, b) = (
+            crate::build::prepare(&sc).unwrap(),
+            crate::build::prepare(&sc.resolved()).unwrap(),
+        );
+        let json = |d: &crate::derived::Derived| serde_json::to_value(d).unwrap();
+        assert_eq!(json(&a.derived), json(&b.derived));
+        let (p, q) = (&a.model.system.particles, &b.model.system.particles);
+        assert_eq!((&p.pos, &p.radius, &p.mass), (&q.pos, &q.radius, &q.mass));
+        let walls = |s: &crate::scenario::Scenario| s.domain.walls.clone();
+        assert_eq!(walls(&sc), walls(&sc.resolved()));
+    }
+
+    /// A summary's scenario, as written before and as written now (resolved), is read back
+    /// and resolved; either must equal the scenario resolved before it was written.
+    #[test]
+    fn a_scenario_read_back_resolves_as_before() {
+        use crate::scenario::Scenario;
+        let sc = parse_str("t.toml", BASE, &[]).unwrap();
+        let unnamed = |s: &Scenario| {
+            let mut v = serde_json::to_value(s.resolved()).unwrap();
+            v.as_object_mut().unwrap().remove("name");
+            v
+        };
+        for written in [sc.clone(), sc.resolved()] {
+            let mut v = serde_json::to_value(&written).unwrap();
+            v.as_object_mut().unwrap().remove("name");
+            let back: Scenario = serde_json::from_value(v).unwrap();
+            assert_eq!(unnamed(&back), unnamed(&sc));
+        }
+    }
+
+    #[test]
+    fn the_defaults_written_out_are_the_documented_ones() {
         let v = resolved("");
         assert_eq!(v["particles"]["drag_diameter"], 0.006);
         assert_eq!(v["particles"]["fill"][0]["diameter"], 0.006);
