@@ -69,45 +69,24 @@ mod tests {
     use crate::scenario::parse_str;
     use serde_json::Value;
 
-    const BASE: &str = r#"
-[run]
-end_time = 1.0
-
-[domain]
-min = [0.0, 0.0, 0.0]
-max = [0.5, 0.05, 0.9]
-
-[particles]
-diameter = 0.006
-density = 1000.0
-
-[[particles.fill]]
-min = [0.0, 0.0, 0.0]
-max = [0.5, 0.05, 0.5]
-count = 100
-
-[contact.particle]
-stiffness = 1.6e4
-restitution = 0.9
-friction = 0.3
-
-[contact.wall]
-stiffness = 1.6e4
-restitution = 0.9
-friction = 0.3
-
+    /// The minimal scenario of the module's tests with a tuyere, an outlet and two sinks.
+    fn base() -> String {
+        format!(
+            "{}{}",
+            crate::scenario::tests::MINIMAL,
+            r#"
 [gas]
 density = 1.205
 viscosity = 1.81e-5
-cells = [50, 5, 90]
+cells = [10, 10, 10]
 
 [[gas.inlet]]
 face = "x-"
-center = [0.0, 0.025, 0.105]
+center = [0.0, 0.045, 0.025]
 diameter = 0.008
-blast_volume = 1.33e-2
-start = 0.6
-ramp = 0.2
+blast_volume = 1.0e-3
+start = 0.05
+ramp = 0.02
 
 [[gas.outlet]]
 face = "z+"
@@ -115,20 +94,22 @@ pressure = 0.0
 
 [[consume]]
 min = [0.0, 0.0, 0.0]
-max = [0.2, 0.05, 0.3]
+max = [0.05, 0.1, 0.05]
 rate = 1e-3
 
 [[discharge]]
-min = [0.05, 0.0, 0.0]
-max = [0.15, 0.05, 0.02]
-rate = 8.0e-3
+min = [0.04, 0.0, 0.0]
+max = [0.08, 0.1, 0.01]
+rate = 1e-3
 
 [output]
 series_interval = 1e-3
-"#;
+"#
+        )
+    }
 
     fn resolved(extra: &str) -> Value {
-        let sc = parse_str("t.toml", &format!("{BASE}{extra}"), &[]).unwrap();
+        let sc = parse_str("t.toml", &format!("{}{extra}", base()), &[]).unwrap();
         serde_json::to_value(sc.resolved()).unwrap()
     }
 
@@ -145,14 +126,15 @@ restitution = 0.9
         assert_eq!(plain, written);
         let sets = |s: &[&str]| {
             let sets: Vec<String> = s.iter().map(|s| s.to_string()).collect();
-            let sc = parse_str("t.toml", BASE, &sets).unwrap();
+            let sc = parse_str("t.toml", &base(), &sets).unwrap();
             serde_json::to_value(sc.resolved()).unwrap()
         };
         let spelt = sets(&[
             "particles.drag_diameter=0.006",
             "particles.fill.0.diameter=0.006",
+            "particles.insert.0.diameter=0.006",
             "gas.inlet.0.temperature=293.15",
-            "consume.0.start=0.6",
+            "consume.0.start=0.05",
             "consume.0.zone=\"raceway\"",
             "discharge.0.start=0.0",
             "output.efficiency_margin=0.2",
@@ -166,7 +148,7 @@ restitution = 0.9
     fn the_resolved_scenario_builds_the_same_model() {
         let sc = parse_str(
             "t.toml",
-            &format!("{BASE}\n[[feed]]\nmin = [0.0, 0.0, 0.6]\nmax = [0.5, 0.05, 0.7]\nstock_level = 0.6\n"),
+            &format!("{}\n[[feed]]\nmin = [0.0, 0.0, 0.07]\nmax = [0.1, 0.1, 0.09]\nstock_level = 0.07\n", base()),
             &[],
         )
         .unwrap();
@@ -187,7 +169,7 @@ restitution = 0.9
     #[test]
     fn a_scenario_read_back_resolves_as_before() {
         use crate::scenario::Scenario;
-        let sc = parse_str("t.toml", BASE, &[]).unwrap();
+        let sc = parse_str("t.toml", &base(), &[]).unwrap();
         let unnamed = |s: &Scenario| {
             let mut v = serde_json::to_value(s.resolved()).unwrap();
             v.as_object_mut().unwrap().remove("name");
@@ -207,7 +189,8 @@ restitution = 0.9
         assert_eq!(v["particles"]["drag_diameter"], 0.006);
         assert_eq!(v["particles"]["fill"][0]["diameter"], 0.006);
         assert_eq!(v["gas"]["inlet"][0]["temperature"], 293.15);
-        assert_eq!(v["consume"][0]["start"], 0.6);
+        assert_eq!(v["consume"][0]["start"], 0.05);
+        assert_eq!(v["particles"]["insert"][0]["diameter"], 0.006);
         assert_eq!(v["consume"][0]["zone"], "raceway");
         assert_eq!(v["discharge"][0]["start"], 0.0);
         assert_eq!(v["output"]["efficiency_margin"], 0.2);

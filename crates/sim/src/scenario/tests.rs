@@ -5,7 +5,7 @@ use super::error::line_of_key;
 use super::gas::DEFAULT_BLAST_TEMPERATURE;
 use super::*;
 
-const MINIMAL: &str = r#"[run]
+pub(super) const MINIMAL: &str = r#"[run]
 end_time = 0.1
 
 [domain]
