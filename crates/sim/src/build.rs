@@ -141,7 +141,7 @@ fn time_step(sc: &Scenario, system: &System) -> Result<(f64, f64), ScenarioError
         .feeds
         .iter()
         .map(|f| {
-            let d = f.diameter.unwrap_or(sc.particles.diameter);
+            let d = sc.particles.diameter_of(f.diameter);
             sc.particles.density * PI / 6.0 * d * d * d
         })
         .fold(f64::INFINITY, f64::min);
@@ -321,12 +321,12 @@ fn initial_particles(sc: &Scenario) -> Result<Vec<NewParticle>, ScenarioError> {
             pos: ins.position.into(),
             vel: ins.velocity.into(),
             omega: ins.angular_velocity.into(),
-            diameter: ins.diameter.unwrap_or(p.diameter),
+            diameter: p.diameter_of(ins.diameter),
             density: p.density,
         })
         .collect();
     for (k, fill) in p.fill.iter().enumerate() {
-        let d = fill.diameter.unwrap_or(p.diameter);
+        let d = p.diameter_of(fill.diameter);
         let existing: Vec<(DVec3, f64)> = out.iter().map(|q| (q.pos, 0.5 * q.diameter)).collect();
         let seed = sc
             .run

@@ -188,7 +188,7 @@ fn announce(plan: &Plan, jobs: usize) {
 }
 
 /// Where the cases begin without a shared preparation: at t = 0, or from the bed they name.
-pub(crate) fn own_start(plan: &Plan) -> String {
+fn own_start(plan: &Plan) -> String {
     let bed = |c: &CasePlan| c.scenario.particles.from_checkpoint.clone();
     let first = plan.cases.first().and_then(bed);
     match first {

@@ -184,6 +184,13 @@ pub struct Particles {
     pub from_checkpoint: Option<String>,
 }
 
+impl Particles {
+    /// The diameter of an insert, a fill or a feed: its own, else `diameter`, m.
+    pub fn diameter_of(&self, own: Option<f64>) -> f64 {
+        own.unwrap_or(self.diameter)
+    }
+}
+
 /// `[[particles.insert]]`: one explicit particle.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -378,7 +385,7 @@ impl Scenario {
     pub fn warnings(&self) -> Vec<String> {
         let mut out = self.gas_warnings();
         for (k, f) in self.particles.fill.iter().enumerate() {
-            let d = f.diameter.unwrap_or(self.particles.diameter);
+            let d = self.particles.diameter_of(f.diameter);
             let solids = crate::fill::solids_fraction(f.min.into(), f.max.into(), d, f.count);
             if solids > crate::fill::RANDOM_SOLIDS {
                 out.push(format!(

@@ -6,7 +6,8 @@ use super::{FaceContact, Scenario};
 impl Scenario {
     /// This scenario with every default that the scenario alone decides filled in, with the
     /// values the run takes (the tests build both and compare):
-    /// - the drag diameter and the inserts', fills' and feeds' diameters (`particles.diameter`);
+    /// - the drag diameter and the inserts', fills' and feeds' diameters
+    ///   ([`super::Particles::diameter_of`]);
     /// - each face's contact constants (`contact.wall`'s), a face then equal to the wall left
     ///   out;
     /// - a tuyere's blast temperature, each sink's start and each consume's zone;
@@ -19,16 +20,16 @@ impl Scenario {
         let mut sc = self.clone();
         sc.domain.walls.sort_by_key(|f| f.index());
         sc.domain.walls.dedup();
-        let d = sc.particles.diameter;
+        let p = &self.particles;
         sc.particles.drag_diameter = Some(self.drag_diameter());
         for i in &mut sc.particles.insert {
-            i.diameter.get_or_insert(d);
+            i.diameter = Some(p.diameter_of(i.diameter));
         }
         for f in &mut sc.particles.fill {
-            f.diameter.get_or_insert(d);
+            f.diameter = Some(p.diameter_of(f.diameter));
         }
         for f in &mut sc.feeds {
-            f.diameter.get_or_insert(d);
+            f.diameter = Some(p.diameter_of(f.diameter));
         }
         let wall = sc.contact.wall;
         sc.contact.face = (super::Face::ALL.iter())
@@ -50,12 +51,12 @@ impl Scenario {
                 inlet.temperature = Some(inlet.temperature());
             }
         }
-        for (k, s) in sc.discharges.iter_mut().enumerate() {
-            s.start = Some(self.sink_start(&self.discharges[k], false));
+        for s in &mut sc.discharges {
+            s.start = Some(self.sink_start(s, false));
         }
-        for (k, s) in sc.consumes.iter_mut().enumerate() {
-            s.start = Some(self.sink_start(&self.consumes[k], true));
-            s.zone = Some(self.consume_zone(&self.consumes[k]));
+        for s in &mut sc.consumes {
+            s.start = Some(self.sink_start(s, true));
+            s.zone = Some(self.consume_zone(s));
         }
         if sc.output.efficiency_window.is_none() {
             sc.output.efficiency_margin = Some(sc.output.margin());

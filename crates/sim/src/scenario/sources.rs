@@ -233,7 +233,7 @@ impl FixedBed {
 impl Scenario {
     /// Diameter of the particles of `feed.{i}`, m.
     pub fn feed_diameter(&self, i: usize) -> f64 {
-        self.feeds[i].diameter.unwrap_or(self.particles.diameter)
+        self.particles.diameter_of(self.feeds[i].diameter)
     }
 
     /// The domain less the fixed beds (on a validated scenario every fixed bed is a slab).
