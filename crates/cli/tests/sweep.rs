@@ -394,6 +394,57 @@ fn kept_runs_of_another_scenario_are_refused(sweep: &Path, args: &[&str], cases:
     );
 }
 
+/// A case run on to a later end resumes from its checkpoint, and says so with the checkpoint's
+/// time, not with a series row written after it (as a run killed before its next checkpoint
+/// leaves); the series is cut back to the checkpoint and runs on in order.
+#[test]
+fn a_resumed_case_names_its_checkpoint_time() {
+    let dir = scratch("sweep-resume");
+    let sweep = dir.join("slot-study.toml");
+    let one = slot_study().replace("[3.0e-3, 4.0e-3]", "[3.0e-3]");
+    fs::write(&sweep, &one).unwrap();
+    let out_dir = dir.join("out");
+    let args = [
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ];
+    let out = raceway(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let case = out_dir.join("cases/blast_volume-0.003");
+    let series = case.join("series.csv");
+    let text = fs::read_to_string(&series).unwrap();
+    let last = text.lines().last().unwrap().to_owned();
+    let (t, rest) = last.split_once(',').unwrap();
+    // The run ends on the first step at or past its end time.
+    assert!((t.parse::<f64>().unwrap() - 0.03).abs() < 1e-5, "{last}");
+    fs::write(&series, format!("{text}0.0312,{rest}\n")).unwrap();
+
+    fs::write(&sweep, one.replace("= 0.03\n", "= 0.034\n")).unwrap();
+    let out = raceway(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("started blast_volume-0.003: resume from t = 0.0300 s"),
+        "{stderr}"
+    );
+    let times: Vec<f64> = fs::read_to_string(&series)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(times.windows(2).all(|w| w[0] < w[1]), "{times:?}");
+    assert!((times.last().unwrap() - 0.034).abs() < 1e-5, "{times:?}");
+}
+
 /// The page shows a started case as running, not pending, while it runs; a signal to the sweep
 /// marks it interrupted.
 #[test]

@@ -200,12 +200,21 @@ fn own_start(plan: &Plan) -> String {
     }
 }
 
+/// Where a resume in `dir` starts: its checkpoint's time, not the series' last row, since a run
+/// killed after its last checkpoint redoes the steps since and its series is cut back to it.
+fn resume_time(dir: &Path) -> Option<f64> {
+    sim::checkpoint::read_bed(&dir.join(sim::checkpoint::FILE))
+        .map(|(bed, _)| bed.time())
+        .ok()
+        .or_else(|| exec::series_time(dir))
+}
+
 /// The task of a case that is not done: resumed from its checkpoint or run afresh.
 fn case_task(plan: &Plan, id: usize, c: &CasePlan, state: State) -> Task {
     let dir = plan.case_dir(c);
     let (args, how, start_time) = if state == State::Resume {
         let args = resume_args(&dir, c.end_time);
-        let from = exec::series_time(&dir).unwrap_or(c.start_time);
+        let from = resume_time(&dir).unwrap_or(c.start_time);
         (args, format!("resume from t = {from:.4} s"), from)
     } else {
         let how = if plan.prep.is_some() {
@@ -274,7 +283,7 @@ fn prepare(
         args,
         how: format!("{how} to the blast start"),
         fresh: state == State::Fresh,
-        start_time: exec::series_time(&dir).unwrap_or(0.0),
+        start_time: resume_time(&dir).unwrap_or(0.0),
         end_time: prep.end_time,
     };
     let (done, total, jobs) = (pool.done, pool.total, pool.jobs);

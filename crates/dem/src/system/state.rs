@@ -29,6 +29,11 @@ pub struct SystemState {
 }
 
 impl SystemState {
+    /// The simulated time it was taken at.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
     /// The particles as they were.
     pub fn particles(&self) -> &Particles {
         &self.particles
