@@ -23,8 +23,13 @@ Needs LAMMPS's `lmp` on the PATH (Debian and Ubuntu: `apt-get install lammps`) a
 (`mpirun -np T`), or one rank when T is 1. The ranks split the box across x and y only
 (`processors * * 1`): split in height, one rank would hold most of a settled bed.
 
+With `--scaling`, it times instead each code on one core, two independent copies of it at once,
+and one process on two cores (raceway on two threads, LAMMPS on two ranks), in turn: the second
+says what this machine gives two unrelated processes, the bound for the third.
+
 usage: tools/compare-lammps.py [--particles N] [--steps S] [--threads T] [--runs R]
                                [--packed] [--settle SETTLE] [--raceway PATH] [--keep DIR]
+                               [--scaling]
 """
 
 import argparse
@@ -174,26 +179,79 @@ def settle(work, binary, spheres, box, steps):
     return settled
 
 
-def lammps_rate(work, threads, n, steps):
-    lmp = ["lmp", "-in", "in.bed", "-log", "none", "-screen", "lammps.out"]
-    cmd = lmp if threads == 1 else ["mpirun", "--allow-run-as-root", "-np", str(threads)] + lmp
-    subprocess.run(cmd, cwd=work, check=True, stdout=subprocess.DEVNULL)
-    out = (work / "lammps.out").read_text()
+def lammps_cmd(threads, tag):
+    lmp = ["lmp", "-in", "in.bed", "-log", "none", "-screen", f"lammps{tag}.out"]
+    return lmp if threads == 1 else ["mpirun", "--allow-run-as-root", "-np", str(threads)] + lmp
+
+
+def lammps_result(work, n, steps, tag):
+    out = (work / f"lammps{tag}.out").read_text()
     loop = re.search(r"Loop time of ([0-9.eE+-]+) on", out)
     if not loop:
-        sys.exit(f"no 'Loop time' in LAMMPS's output ({work / 'lammps.out'})")
+        sys.exit(f"no 'Loop time' in LAMMPS's output ({work / f'lammps{tag}.out'})")
     return n * steps / float(loop.group(1))
 
 
-def raceway_rate(work, binary, threads, n, steps):
-    run = work / "run"
-    shutil.rmtree(run, ignore_errors=True)
-    subprocess.run([binary, "run", "bed.toml", "--out", str(run), "--threads", str(threads),
-                    "--quiet"], cwd=work, check=True)
+def raceway_cmd(binary, threads, tag):
+    return [binary, "run", "bed.toml", "--out", f"run{tag}", "--threads", str(threads), "--quiet"]
+
+
+def raceway_result(work, n, tag):
+    run = work / f"run{tag}"
     summary = json.loads((run / "summary.json").read_text())
     if summary["status"] != "completed" or summary["particles"] != n:
         sys.exit(f"raceway's run did not complete with its {n} particles ({run / 'summary.json'})")
     return n * summary["steps"] / summary["wall_seconds"]
+
+
+def together(work, cmds):
+    """Runs the commands at once in `work` and waits for all of them; a raceway run's output
+    directory is emptied first."""
+    for c in cmds:
+        if "--out" in c:
+            shutil.rmtree(work / c[c.index("--out") + 1], ignore_errors=True)
+    procs = [subprocess.Popen(c, cwd=work, stdout=subprocess.DEVNULL) for c in cmds]
+    for c, p in zip(cmds, procs):
+        if p.wait() != 0:
+            sys.exit(f"{' '.join(c)} failed in {work}")
+
+
+def lammps_rate(work, threads, n, steps, tag=""):
+    together(work, [lammps_cmd(threads, tag)])
+    return lammps_result(work, n, steps, tag)
+
+
+def raceway_rate(work, binary, threads, n, steps, tag=""):
+    together(work, [raceway_cmd(binary, threads, tag)])
+    return raceway_result(work, n, tag)
+
+
+def scaling(work, binary, n, steps, runs):
+    """Each code alone on one core, two independent copies at once (what the machine gives two
+    unrelated processes), and one process on two cores, in turn; prints each round and the
+    medians of the speed-ups over one alone."""
+    codes = {
+        "LAMMPS": (lambda t, tag: lammps_cmd(t, tag), lambda tag: lammps_result(work, n, steps, tag)),
+        "raceway": (lambda t, tag: raceway_cmd(binary, t, tag),
+                    lambda tag: raceway_result(work, n, tag)),
+    }
+    seen = {name: ([], [], []) for name in codes}
+    for r in range(runs):
+        for name, (cmd, rate) in codes.items():
+            together(work, [cmd(1, "")])
+            alone = rate("")
+            together(work, [cmd(1, "-a"), cmd(1, "-b")])
+            pair = rate("-a") + rate("-b")
+            together(work, [cmd(2, "")])
+            two = rate("")
+            for k, x in enumerate((alone, pair / alone, two / alone)):
+                seen[name][k].append(x)
+            print(f"run {r + 1}, {name}: one core {alone:.3e} particle-steps/s; two copies at "
+                  f"once {pair / alone:.3f} times that together; one process on two cores "
+                  f"{two / alone:.3f} times", flush=True)
+    for name, (alone, pair, two) in seen.items():
+        print(f"median, {name}: one core {statistics.median(alone):.3e}; two copies "
+              f"{statistics.median(pair):.3f}x; two cores {statistics.median(two):.3f}x")
 
 
 def main():
@@ -207,15 +265,17 @@ def main():
     ap.add_argument("--settle", type=int, default=30000, help="steps of the settling (--packed)")
     ap.add_argument("--raceway", default="target/release/raceway")
     ap.add_argument("--keep", help="write the inputs and outputs here instead of a temporary folder")
+    ap.add_argument("--scaling", action="store_true",
+                    help="instead: each code on one core, two copies at once, and on two cores")
     a = ap.parse_args()
     binary = Path(a.raceway).resolve()
     if not binary.exists():
         sys.exit(f"no raceway binary at {a.raceway}: run `cargo build --release` first")
     if not shutil.which("lmp"):
         sys.exit("no `lmp` on the PATH: install LAMMPS (e.g. `apt-get install lammps`)")
-    if a.threads > 1 and not shutil.which("mpirun"):
+    if (a.threads > 1 or a.scaling) and not shutil.which("mpirun"):
         sys.exit("LAMMPS on more than one core needs `mpirun`")
-    work = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="compare-lammps-"))
+    work = (Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="compare-lammps-"))).resolve()
     work.mkdir(parents=True, exist_ok=True)
     spheres, box = bed(a.particles)
     if a.packed:
@@ -223,9 +283,14 @@ def main():
     n = len(spheres)
     write_lammps(work, spheres, box, a.steps)
     write_raceway(work, spheres, box, a.steps)
+    what = "one core, two copies, two cores" if a.scaling else f"{a.threads} thread(s)"
     print(f"{n} spheres{' (packed)' if a.packed else ''}, {a.steps} steps of {DT} s, "
-          f"{a.threads} thread(s), {a.runs} run(s) each, "
-          f"in {work}")
+          f"{what}, {a.runs} run(s) each, in {work}")
+    if a.scaling:
+        scaling(work, str(binary), n, a.steps, a.runs)
+        if not a.keep:
+            shutil.rmtree(work, ignore_errors=True)
+        return
     lammps, ours = [], []
     for r in range(a.runs):
         lammps.append(lammps_rate(work, a.threads, n, a.steps))
