@@ -211,6 +211,9 @@ pub struct Coupling {
     /// Scratch of [`Coupling::convert_solids`]: the solid volume converted per cell.
     #[serde(skip)]
     converted: Vec<f64>,
+    /// Scratch of the smoothing (`bed::smooth`).
+    #[serde(skip)]
+    smooth_work: Vec<f64>,
     exchange: Exchange,
     cycle: SubCycle,
     tally: Tally,
@@ -356,6 +359,7 @@ impl Coupling {
             chunk_sums: Vec::new(),
             plane_sums: Vec::new(),
             converted: Vec::new(),
+            smooth_work: Vec::new(),
             exchange: Exchange::default(),
             cycle: SubCycle {
                 block: 0,

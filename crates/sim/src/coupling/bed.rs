@@ -67,29 +67,71 @@ pub fn initial_bed_voidage(grid: &Grid, p: &Particles, lo: DVec3, hi: DVec3) -> 
 
 /// Conservative smoothing of a cell field: passes of the (¼, ½, ¼) filter along each axis with
 /// more than one cell, each of variance Δx²/2, as many as give the standard deviation `sigma`;
-/// a wall reflects what would leave, so the sum is unchanged.
-pub(super) fn smooth(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) {
+/// a wall reflects what would leave, so the sum is unchanged. Along y and z the filter runs over
+/// whole rows or planes at once; along x the field is first turned so that x varies slowest, the
+/// same arithmetic on every cell, in `work` (resized, kept by the caller between calls).
+pub(super) fn smooth(
+    field: &mut [f64],
+    n: [usize; 3],
+    grid: &Grid,
+    sigma: f64,
+    work: &mut Vec<f64>,
+) {
     if sigma <= 0.0 {
         return;
     }
+    let cells = field.len();
     for a in 0..3 {
-        if n[a] < 2 {
+        let passes = (2.0 * sigma * sigma / (grid.dx[a] * grid.dx[a])).round() as usize;
+        if n[a] < 2 || passes == 0 {
             continue;
         }
-        let passes = (2.0 * sigma * sigma / (grid.dx[a] * grid.dx[a])).round() as usize;
-        let stride = [1, n[0], n[0] * n[1]][a];
-        // Every line along a: its first cell is where the a-index is 0.
-        let starts = (0..field.len()).filter(|s| (s / stride).is_multiple_of(n[a]));
-        for start in starts {
-            let at = |m: usize| start + m * stride;
-            for _ in 0..passes {
-                // In place, holding the old value of the cell before.
-                let mut left = field[at(0)];
-                for m in 0..n[a] {
-                    let here = field[at(m)];
-                    let right = if m + 1 < n[a] { field[at(m + 1)] } else { here };
-                    field[at(m)] = 0.25 * left + 0.5 * here + 0.25 * right;
-                    left = here;
+        let inner = [1, n[0], n[0] * n[1]][a];
+        if a == 0 {
+            let rest = cells / n[0];
+            work.resize(2 * cells, 0.0);
+            let (turned, left) = work.split_at_mut(cells);
+            transpose(field, turned, rest, n[0]);
+            filter_layers(turned, n[0], rest, passes, &mut left[..rest]);
+            transpose(turned, field, n[0], rest);
+        } else {
+            work.resize(inner, 0.0);
+            for block in field.chunks_exact_mut(inner * n[a]) {
+                filter_layers(block, n[a], inner, passes, &mut work[..inner]);
+            }
+        }
+    }
+}
+
+/// `to[c · rows + r] = from[r · cols + c]`: a rows × cols array stored by rows, stored by columns.
+fn transpose(from: &[f64], to: &mut [f64], rows: usize, cols: usize) {
+    for (r, row) in from.chunks_exact(cols).enumerate() {
+        for (c, &x) in row.iter().enumerate() {
+            to[c * rows + r] = x;
+        }
+    }
+}
+
+/// `passes` of the reflecting (¼, ½, ¼) filter along the middle index of `block`, `layers` layers
+/// of `inner` values each, every line across the layers at once; `left` holds the old values of
+/// the layer before, `inner` long.
+fn filter_layers(block: &mut [f64], layers: usize, inner: usize, passes: usize, left: &mut [f64]) {
+    for _ in 0..passes {
+        left.copy_from_slice(&block[..inner]);
+        for m in 0..layers {
+            let (head, tail) = block.split_at_mut((m + 1) * inner);
+            let here = &mut head[m * inner..];
+            if m + 1 < layers {
+                let right = &tail[..inner];
+                for ((h, l), &r) in here.iter_mut().zip(left.iter_mut()).zip(right) {
+                    let old = *h;
+                    *h = 0.25 * *l + 0.5 * old + 0.25 * r;
+                    *l = old;
+                }
+            } else {
+                for (h, &l) in here.iter_mut().zip(left.iter()) {
+                    let old = *h;
+                    *h = 0.25 * l + 0.5 * old + 0.25 * old;
                 }
             }
         }

@@ -29,7 +29,13 @@ impl Coupling {
                 foot.for_each_cell_of(x, r, sign * sphere_volume(r), |c, w| delta[c] += w);
             }
         }
-        smooth(delta, grid.n, &grid, self.params.smoothing);
+        smooth(
+            delta,
+            grid.n,
+            &grid,
+            self.params.smoothing,
+            &mut self.smooth_work,
+        );
         let (vc, scratch) = (grid.cell_volume(), &mut self.sums.scratch);
         self.eps_old.copy_to_slice(scratch);
         for (e, d) in scratch.iter_mut().zip(delta.iter()) {
@@ -100,7 +106,8 @@ impl Coupling {
         let (n, sums) = (grid.n, &mut self.sums);
         let vc = grid.cell_volume();
         sums.scratch.copy_from_slice(&sums.solid);
-        smooth(&mut sums.scratch, n, &grid, self.params.smoothing);
+        let sigma = self.params.smoothing;
+        smooth(&mut sums.scratch, n, &grid, sigma, &mut self.smooth_work);
         for (x, fixed) in sums.scratch.iter_mut().zip(&self.fixed) {
             *x = (1.0 - (*x + fixed) / vc).clamp(self.params.min_voidage, 1.0);
         }

@@ -66,11 +66,63 @@ fn smoothing_conserves_and_spreads() {
     f[flat([8, 1, 6], 0, 0, 0)] = 1.0;
     f[flat([8, 1, 6], 4, 0, 3)] = 2.0;
     let before: f64 = f.iter().sum();
-    smooth(&mut f, [8, 1, 6], &grid, 0.02);
+    smooth(&mut f, [8, 1, 6], &grid, 0.02, &mut Vec::new());
     let after: f64 = f.iter().sum();
     assert!((after - before).abs() < 1e-14);
     assert!(f[flat([8, 1, 6], 4, 0, 3)] < 1.0);
     assert!(f[flat([8, 1, 6], 5, 0, 3)] > 0.0);
+}
+
+/// The filter line by line, cell by cell, as it is defined: every line along each axis in turn,
+/// `passes` times, in place.
+fn smooth_line_by_line(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64) {
+    for a in 0..3 {
+        if n[a] < 2 {
+            continue;
+        }
+        let passes = (2.0 * sigma * sigma / (grid.dx[a] * grid.dx[a])).round() as usize;
+        let stride = [1, n[0], n[0] * n[1]][a];
+        for start in (0..field.len()).filter(|s| (s / stride).is_multiple_of(n[a])) {
+            let at = |m: usize| start + m * stride;
+            for _ in 0..passes {
+                let mut left = field[at(0)];
+                for m in 0..n[a] {
+                    let here = field[at(m)];
+                    let right = if m + 1 < n[a] { field[at(m + 1)] } else { here };
+                    field[at(m)] = 0.25 * left + 0.5 * here + 0.25 * right;
+                    left = here;
+                }
+            }
+        }
+    }
+}
+
+/// Filtering whole rows and planes at once, x through the turned field, gives the line-by-line
+/// filter bit for bit, on grids flat along one axis or none, with one scratch kept between calls.
+#[test]
+fn smoothing_by_layers_equals_line_by_line() {
+    let mut work = Vec::new();
+    for n in [[7, 1, 5], [1, 6, 4], [5, 4, 6], [12, 3, 1], [30, 4, 18]] {
+        let hi = [
+            0.0025 * n[0] as f64,
+            0.0025 * n[1] as f64,
+            0.0025 * n[2] as f64,
+        ];
+        let grid = Grid::new(n, [0.0; 3], hi).unwrap();
+        let cells = n[0] * n[1] * n[2];
+        let field: Vec<f64> = (0..cells)
+            .map(|c| ((c as f64 * 0.731).sin() * 1e-7).abs())
+            .collect();
+        for sigma in [0.0018, 0.005, 0.01] {
+            let mut want = field.clone();
+            smooth_line_by_line(&mut want, n, &grid, sigma);
+            let mut got = field.clone();
+            smooth(&mut got, n, &grid, sigma, &mut work);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "{n:?}, sigma {sigma}");
+            assert_ne!(got, field, "{n:?}, sigma {sigma}: the filter acted");
+        }
+    }
 }
 
 /// The (¼, ½, ¼) filter by hand: two passes (σ = Δx, variance 2 · Δx²/2) give the binomial
@@ -81,7 +133,7 @@ fn smoothing_by_hand() {
     let n = [5, 1, 1];
     let grid = Grid::new(n, [0.0; 3], [0.05, 0.01, 0.01]).unwrap();
     let mut mid = vec![0.0, 0.0, 1.0, 0.0, 0.0];
-    smooth(&mut mid, n, &grid, 0.01);
+    smooth(&mut mid, n, &grid, 0.01, &mut Vec::new());
     let binomial = [1.0, 4.0, 6.0, 4.0, 1.0].map(|w| w / 16.0);
     for (got, want) in mid.iter().zip(binomial) {
         assert!((got - want).abs() < 1e-15, "{mid:?}");
@@ -91,7 +143,7 @@ fn smoothing_by_hand() {
         .sum();
     assert!((variance - 1e-4).abs() < 1e-18);
     let mut wall = vec![1.0, 0.0, 0.0, 0.0, 0.0];
-    smooth(&mut wall, n, &grid, 0.01);
+    smooth(&mut wall, n, &grid, 0.01, &mut Vec::new());
     for (got, want) in wall
         .iter()
         .zip([10.0, 5.0, 1.0, 0.0, 0.0].map(|w| w / 16.0))
@@ -102,6 +154,6 @@ fn smoothing_by_hand() {
     let n = [1, 1, 3];
     let grid = Grid::new(n, [0.0; 3], [0.01, 0.01, 0.03]).unwrap();
     let mut column = vec![0.0, 1.0, 0.0];
-    smooth(&mut column, n, &grid, 0.01 / 2f64.sqrt());
+    smooth(&mut column, n, &grid, 0.01 / 2f64.sqrt(), &mut Vec::new());
     assert_eq!(column, vec![0.25, 0.5, 0.25]);
 }
