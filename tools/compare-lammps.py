@@ -25,7 +25,9 @@ Needs LAMMPS's `lmp` on the PATH (Debian and Ubuntu: `apt-get install lammps`) a
 
 With `--scaling`, it times instead each code on one core, two independent copies of it at once,
 and one process on two cores (raceway on two threads, LAMMPS on two ranks), in turn: the second
-says what this machine gives two unrelated processes, the bound for the third.
+says what this machine gives two unrelated processes, the bound for the third. Each copy's rate
+is over its own run, so the one that ends last had the machine to itself for its last moments:
+the two-copies figure leans high by up to the gap between their ends.
 
 usage: tools/compare-lammps.py [--particles N] [--steps S] [--threads T] [--runs R]
                                [--packed] [--settle SETTLE] [--raceway PATH] [--keep DIR]
@@ -213,7 +215,9 @@ def together(work, cmds):
     procs = [subprocess.Popen(c, cwd=work, stdout=subprocess.DEVNULL) for c in cmds]
     for c, p in zip(cmds, procs):
         if p.wait() != 0:
-            sys.exit(f"{' '.join(c)} failed in {work}")
+            for q in procs:
+                q.kill()
+            sys.exit(f"{' '.join(map(str, c))} failed in {work}")
 
 
 def lammps_rate(work, threads, n, steps, tag=""):

@@ -423,7 +423,7 @@ fn a_resumed_case_names_its_checkpoint_time() {
     let text = fs::read_to_string(&series).unwrap();
     let last = text.lines().last().unwrap().to_owned();
     let (t, rest) = last.split_once(',').unwrap();
-    // The run ends on the first step at or past its end time.
+    // The run ends within a step of its end time.
     assert!((t.parse::<f64>().unwrap() - 0.03).abs() < 1e-5, "{last}");
     fs::write(&series, format!("{text}0.0312,{rest}\n")).unwrap();
 

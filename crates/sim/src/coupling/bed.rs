@@ -89,17 +89,24 @@ pub(super) fn smooth(
         let inner = [1, n[0], n[0] * n[1]][a];
         if a == 0 {
             let rest = cells / n[0];
-            work.resize(2 * cells, 0.0);
+            grow(work, cells + rest);
             let (turned, left) = work.split_at_mut(cells);
             transpose(field, turned, rest, n[0]);
             filter_layers(turned, n[0], rest, passes, &mut left[..rest]);
             transpose(turned, field, n[0], rest);
         } else {
-            work.resize(inner, 0.0);
+            grow(work, inner);
             for block in field.chunks_exact_mut(inner * n[a]) {
                 filter_layers(block, n[a], inner, passes, &mut work[..inner]);
             }
         }
+    }
+}
+
+/// Makes `work` at least `len` long; it never shrinks, so a kept scratch is zeroed only once.
+fn grow(work: &mut Vec<f64>, len: usize) {
+    if work.len() < len {
+        work.resize(len, 0.0);
     }
 }
 

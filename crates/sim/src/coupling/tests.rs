@@ -98,15 +98,26 @@ fn smooth_line_by_line(field: &mut [f64], n: [usize; 3], grid: &Grid, sigma: f64
 }
 
 /// Filtering whole rows and planes at once, x through the turned field, gives the line-by-line
-/// filter bit for bit, on grids flat along one axis or none, with one scratch kept between calls.
+/// filter bit for bit, on grids flat along one axis or none and with cells of three sizes, with
+/// one scratch kept between calls.
 #[test]
 fn smoothing_by_layers_equals_line_by_line() {
     let mut work = Vec::new();
-    for n in [[7, 1, 5], [1, 6, 4], [5, 4, 6], [12, 3, 1], [30, 4, 18]] {
+    // The last grid's cells differ along each axis (2.5, 5 and 1.25 mm), so the axes take
+    // different numbers of passes, none along y at the narrowest width.
+    let grids = [
+        ([7, 1, 5], [0.0025; 3]),
+        ([1, 6, 4], [0.0025; 3]),
+        ([5, 4, 6], [0.0025; 3]),
+        ([12, 3, 1], [0.0025; 3]),
+        ([30, 4, 18], [0.0025; 3]),
+        ([9, 5, 16], [0.0025, 0.005, 0.00125]),
+    ];
+    for (n, dx) in grids {
         let hi = [
-            0.0025 * n[0] as f64,
-            0.0025 * n[1] as f64,
-            0.0025 * n[2] as f64,
+            dx[0] * n[0] as f64,
+            dx[1] * n[1] as f64,
+            dx[2] * n[2] as f64,
         ];
         let grid = Grid::new(n, [0.0; 3], hi).unwrap();
         let cells = n[0] * n[1] * n[2];
