@@ -220,14 +220,14 @@ def together(work, cmds):
             sys.exit(f"{' '.join(map(str, c))} failed in {work}")
 
 
-def lammps_rate(work, threads, n, steps, tag=""):
-    together(work, [lammps_cmd(threads, tag)])
-    return lammps_result(work, n, steps, tag)
+def lammps_rate(work, threads, n, steps):
+    together(work, [lammps_cmd(threads, "")])
+    return lammps_result(work, n, steps, "")
 
 
-def raceway_rate(work, binary, threads, n, steps, tag=""):
-    together(work, [raceway_cmd(binary, threads, tag)])
-    return raceway_result(work, n, tag)
+def raceway_rate(work, binary, threads, n, steps):
+    together(work, [raceway_cmd(binary, threads, "")])
+    return raceway_result(work, n, "")
 
 
 def scaling(work, binary, n, steps, runs):
@@ -235,7 +235,7 @@ def scaling(work, binary, n, steps, runs):
     unrelated processes), and one process on two cores, in turn; prints each round and the
     medians of the speed-ups over one alone."""
     codes = {
-        "LAMMPS": (lambda t, tag: lammps_cmd(t, tag), lambda tag: lammps_result(work, n, steps, tag)),
+        "LAMMPS": (lammps_cmd, lambda tag: lammps_result(work, n, steps, tag)),
         "raceway": (lambda t, tag: raceway_cmd(binary, t, tag),
                     lambda tag: raceway_result(work, n, tag)),
     }

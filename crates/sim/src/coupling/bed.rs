@@ -69,7 +69,7 @@ pub fn initial_bed_voidage(grid: &Grid, p: &Particles, lo: DVec3, hi: DVec3) -> 
 /// more than one cell, each of variance Δx²/2, as many as give the standard deviation `sigma`;
 /// a wall reflects what would leave, so the sum is unchanged. Along y and z the filter runs over
 /// whole rows or planes at once; along x the field is first turned so that x varies slowest, the
-/// same arithmetic on every cell, in `work` (resized, kept by the caller between calls).
+/// same arithmetic on every cell, in `work` (grown as needed, kept by the caller between calls).
 pub(super) fn smooth(
     field: &mut [f64],
     n: [usize; 3],
