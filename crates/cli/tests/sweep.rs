@@ -50,6 +50,12 @@ from = 0.01
     )
 }
 
+/// `raceway sweep SWEEP --out OUT --jobs JOBS`.
+fn sweep_args<'a>(sweep: &'a Path, out: &'a Path, jobs: &'a str) -> [&'a str; 6] {
+    let (sweep, out) = (sweep.to_str().unwrap(), out.to_str().unwrap());
+    ["sweep", sweep, "--out", out, "--jobs", jobs]
+}
+
 /// Every bad sweep file exits 2 with one line naming the file and the key, and leaves no
 /// output directory.
 #[test]
@@ -135,14 +141,7 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     let sweep = dir.join("slot-study.toml");
     fs::write(&sweep, slot_study()).unwrap();
     let out_dir = dir.join("out");
-    let args = [
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--jobs",
-        "2",
-    ];
+    let args = sweep_args(&sweep, &out_dir, "2");
     let first = Instant::now();
     let out = raceway(&args);
     let first = first.elapsed();
@@ -404,14 +403,7 @@ fn a_resumed_case_names_its_checkpoint_time() {
     let one = slot_study().replace("[3.0e-3, 4.0e-3]", "[3.0e-3]");
     fs::write(&sweep, &one).unwrap();
     let out_dir = dir.join("out");
-    let args = [
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--jobs",
-        "1",
-    ];
+    let args = sweep_args(&sweep, &out_dir, "1");
     let out = raceway(&args);
     assert!(
         out.status.success(),
