@@ -430,74 +430,79 @@ fn print_gas(g: &GasSetup, d: &Derived) {
         }
     }
     for (i, t) in d.tuyeres.iter().enumerate() {
+        print_tuyere(i, t, &g.bcs.tuyeres[i].ramp);
+    }
+}
+
+/// One tuyere's lines of `raceway check`: where it is, what it delivers, and into which cells.
+fn print_tuyere(i: usize, t: &sim::derived::TuyereNumbers, ramp: &gas::Ramp) {
+    let line = |label: &str, value: String| println!("{label:<15} {value}");
+    line(
+        &format!("tuyere {i}"),
+        format!(
+            "face {}, center {:?}, diameter {:.6e} m",
+            t.face, t.center, t.diameter
+        ),
+    );
+    line(
+        &format!("tuyere {i} flow"),
+        format!(
+            "{:.6e} m^3/s actual ({:.6e} Nm^3/s at {} K)",
+            t.actual_volume_flow, t.blast_volume, t.temperature
+        ),
+    );
+    line(
+        &format!("tuyere {i} u_g"),
+        format!(
+            "{:.6e} m/s, Mach {:.3} at the blast temperature",
+            t.velocity,
+            gas::exit_mach(t.velocity, t.temperature)
+        ),
+    );
+    if !ramp.schedule.is_empty() {
         line(
-            &format!("tuyere {i}"),
+            &format!("tuyere {i} blast"),
             format!(
-                "face {}, center {:?}, diameter {:.6e} m",
-                t.face, t.center, t.diameter
-            ),
-        );
-        line(
-            &format!("tuyere {i} flow"),
-            format!(
-                "{:.6e} m^3/s actual ({:.6e} Nm^3/s at {} K)",
-                t.actual_volume_flow, t.blast_volume, t.temperature
-            ),
-        );
-        line(
-            &format!("tuyere {i} u_g"),
-            format!(
-                "{:.6e} m/s, Mach {:.3} at the blast temperature",
-                t.velocity,
-                gas::exit_mach(t.velocity, t.temperature)
-            ),
-        );
-        let ramp = &g.bcs.tuyeres[i].ramp;
-        if !ramp.schedule.is_empty() {
-            line(
-                &format!("tuyere {i} blast"),
-                format!(
-                    "on a schedule of {} points, first blowing at {} s, first at its peak (the \
-                     flow above) at {} s",
-                    ramp.schedule.len(),
-                    ramp.first_on().map_or("never".into(), |t| format!("{t}")),
-                    ramp.first_full()
-                ),
-            );
-        }
-        let rf = |rf: Option<f64>| match rf {
-            Some(rf) => format!("{rf:.6e}"),
-            None => "undefined without gravity".to_owned(),
-        };
-        line(
-            &format!("tuyere {i} RF"),
-            format!(
-                "{} (raceway factor rho_g u_g^2/(rho_p g d_p), d_p = {:.6e} m, the DEM diameter)",
-                rf(t.raceway_factor),
-                t.dem_diameter
-            ),
-        );
-        line(
-            &format!("tuyere {i} RF drag"),
-            format!(
-                "{} (the same with the drag diameter, d_p = {:.6e} m)",
-                rf(t.raceway_factor_drag),
-                t.drag_diameter
-            ),
-        );
-        let opening = gas::tuyere_flow(t.blast_volume, t.temperature, t.diameter).area;
-        line(
-            &format!("tuyere {i} cells"),
-            format!(
-                "the opening ({opening:.6e} m^2) blows into {} cell(s), {:.6e} m^2 of cell face \
-                 ({:.2} times the opening); the cavity's depth depends on the cells across the \
-                 jet: compare cases on one grid (docs/scenario.md, \"Choosing the gas grid\")",
-                t.open_cells,
-                t.open_cell_area,
-                t.open_cell_area / opening
+                "on a schedule of {} points, first blowing at {} s, first at its peak (the \
+                 flow above) at {} s",
+                ramp.schedule.len(),
+                ramp.first_on().map_or("never".into(), |t| format!("{t}")),
+                ramp.first_full()
             ),
         );
     }
+    let rf = |rf: Option<f64>| match rf {
+        Some(rf) => format!("{rf:.6e}"),
+        None => "undefined without gravity".to_owned(),
+    };
+    line(
+        &format!("tuyere {i} RF"),
+        format!(
+            "{} (raceway factor rho_g u_g^2/(rho_p g d_p), d_p = {:.6e} m, the DEM diameter)",
+            rf(t.raceway_factor),
+            t.dem_diameter
+        ),
+    );
+    line(
+        &format!("tuyere {i} RF drag"),
+        format!(
+            "{} (the same with the drag diameter, d_p = {:.6e} m)",
+            rf(t.raceway_factor_drag),
+            t.drag_diameter
+        ),
+    );
+    let opening = gas::tuyere_flow(t.blast_volume, t.temperature, t.diameter).area;
+    line(
+        &format!("tuyere {i} cells"),
+        format!(
+            "the opening ({opening:.6e} m^2) blows into {} cell(s), {:.6e} m^2 of cell face \
+             ({:.2} times the opening); the cavity's depth depends on the cells across the \
+             jet: compare cases on one grid (docs/scenario.md, \"Choosing the gas grid\")",
+            t.open_cells,
+            t.open_cell_area,
+            t.open_cell_area / opening
+        ),
+    );
 }
 
 /// More threads than this per core only cost time (each one a stack and a share of every

@@ -3,76 +3,13 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::time::Instant;
+use std::process::Command;
+use std::time::{Duration, Instant};
 
 mod common;
 
-use common::hold_lock;
-
-fn raceway(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_raceway"))
-        .args(args)
-        .output()
-        .expect("run raceway")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = fs::remove_dir_all(&d);
-    fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// The golden tuyere slot: 900 particles, its blast starting at 0.005 s.
-fn slot() -> String {
-    let p = root().join("tests/scenarios/golden/tuyere-slot.toml");
-    fs::canonicalize(p).unwrap().to_string_lossy().into_owned()
-}
-
-/// A study of the slot at two blast volumes, 25 ms of blast each: the analysis window of
-/// 20 ms at 0.2 ms rows holds 100 samples and three periods of the 200 Hz cutoff.
-fn slot_study() -> String {
-    format!(
-        r#"base = '{}'
-name = "slot-study"
-[set]
-"run.end_time" = 0.03
-"output.series_interval" = 2e-4
-"output.efficiency_window" = [0.01, 0.03]
-[axes]
-"gas.inlet.0.blast_volume" = [3.0e-3, 4.0e-3]
-[analysis]
-cutoff = 200
-from = 0.01
-"#,
-        slot()
-    )
-}
-
-/// `raceway sweep SWEEP --out OUT --jobs JOBS`.
-fn sweep_args<'a>(sweep: &'a Path, out: &'a Path, jobs: &'a str) -> [&'a str; 6] {
-    let (sweep, out) = (sweep.to_str().unwrap(), out.to_str().unwrap());
-    ["sweep", sweep, "--out", out, "--jobs", jobs]
-}
-
-/// `sweep.csv`'s rows as (case, status), once the table is written.
-fn case_statuses(out_dir: &Path) -> Option<Vec<(String, String)>> {
-    let csv = fs::read_to_string(out_dir.join("sweep.csv")).ok()?;
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next()?.split(',').collect();
-    let col = header.iter().position(|c| *c == "status")?;
-    lines
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            Some((cells.first()?.to_string(), cells.get(col)?.to_string()))
-        })
-        .collect()
-}
+use common::study::{case_statuses, slot, slot_study, sweep_args};
+use common::{is_sweep, raceway, root, scratch_dir as scratch};
 
 /// Every bad sweep file exits 2 with one line naming the file and the key, and leaves no
 /// output directory.
@@ -169,28 +106,7 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     assert!(out_dir.join("prep/checkpoint.bin").is_file());
 
     let csv = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
-    let lines: Vec<&str> = csv.lines().collect();
-    let header: Vec<&str> = lines[0].split(',').collect();
-    for col in [
-        "case",
-        "gas.inlet.0.blast_volume",
-        "status",
-        "verdict",
-        "long_term_share",
-        "pressure_kinetic_correlation",
-        "efficiency",
-        "blast_energy",
-        "depth_mean",
-    ] {
-        assert!(header.contains(&col), "no column {col}: {}", lines[0]);
-    }
-    assert_eq!(lines.len(), 3, "{csv}");
-    let status = header.iter().position(|c| *c == "status").unwrap();
-    for (row, volume) in lines[1..].iter().zip(["0.003", "0.004"]) {
-        let cells: Vec<&str> = row.split(',').collect();
-        assert_eq!(cells[1], volume, "{row}");
-        assert_eq!(cells[status], "completed", "{row}");
-    }
+    assert_two_completed_rows(&csv);
     assert!(out_dir.join("sweep.html").is_file());
 
     let cases: Vec<PathBuf> = ["blast_volume-0.003", "blast_volume-0.004"]
@@ -222,8 +138,49 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
         ));
     }
 
+    run_again_touches_nothing(&args, &cases, before, first);
+    let csv_again = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv_again, csv);
+    defaults_written_out_are_the_same_study(&sweep, &args, &cases[0]);
+
+    a_new_window_or_format_is_analysed_anew(&sweep, &args, &cases);
+    kept_runs_of_another_scenario_are_refused(&sweep, &args, &cases);
+}
+
+/// `sweep.csv` of the slot study: the contract's columns and two completed rows.
+fn assert_two_completed_rows(csv: &str) {
+    let lines: Vec<&str> = csv.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "case",
+        "gas.inlet.0.blast_volume",
+        "status",
+        "verdict",
+        "long_term_share",
+        "pressure_kinetic_correlation",
+        "efficiency",
+        "blast_energy",
+        "depth_mean",
+    ] {
+        assert!(header.contains(&col), "no column {col}: {}", lines[0]);
+    }
+    assert_eq!(lines.len(), 3, "{csv}");
+    let status = header.iter().position(|c| *c == "status").unwrap();
+    for (row, volume) in lines[1..].iter().zip(["0.003", "0.004"]) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[1], volume, "{row}");
+        assert_eq!(cells[status], "completed", "{row}");
+    }
+}
+
+/// What each case's files were after the first pass: the summary, its time, the log.
+type Kept = (Vec<u8>, std::time::SystemTime, Vec<u8>);
+
+/// The same sweep run again starts nothing, touches no case's files and takes less time than
+/// the first pass (`first`).
+fn run_again_touches_nothing(args: &[&str], cases: &[PathBuf], before: Vec<Kept>, first: Duration) {
     let again = Instant::now();
-    let out = raceway(&args);
+    let out = raceway(args);
     let again = again.elapsed();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
@@ -241,17 +198,17 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
         again < first,
         "the second pass took {again:?}, the first {first:?}"
     );
-    let csv_again = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
-    assert_eq!(csv_again, csv);
-    defaults_written_out_are_the_same_study(&sweep, &args, &cases[0]);
+}
 
-    // A new analysis window runs nothing again but analyses every case anew, on disk too.
-    fs::write(&sweep, slot_study().replace("from = 0.01", "from = 0.015")).unwrap();
-    let out = raceway(&args);
+/// A new analysis window runs nothing again but analyses every case anew, on disk too; so
+/// does an `analysis.json` of an earlier format.
+fn a_new_window_or_format_is_analysed_anew(sweep: &Path, args: &[&str], cases: &[PathBuf]) {
+    fs::write(sweep, slot_study().replace("from = 0.01", "from = 0.015")).unwrap();
+    let out = raceway(args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
-    for c in &cases {
+    for c in cases {
         let a: serde_json::Value =
             serde_json::from_str(&fs::read_to_string(c.join("analysis.json")).unwrap()).unwrap();
         let from = a["window"][0].as_f64().unwrap();
@@ -270,7 +227,7 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     assert!(format.as_u64().is_some(), "{old}");
     old.as_object_mut().unwrap().remove("format");
     fs::write(&path, old.to_string()).unwrap();
-    let out = raceway(&args);
+    let out = raceway(args);
     assert!(
         out.status.success(),
         "{}",
@@ -278,8 +235,6 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     );
     let new: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(new["format"], format);
-
-    kept_runs_of_another_scenario_are_refused(&sweep, &args, &cases);
 }
 
 /// The study with its defaults written out (the step at t_c/50 of its particles, the blast
@@ -455,63 +410,6 @@ fn a_resumed_case_names_its_checkpoint_time() {
     assert!((times.last().unwrap() - 0.034).abs() < 1e-5, "{times:?}");
 }
 
-/// The page shows a started case as running, not pending, while it runs; a signal to the sweep
-/// marks it interrupted.
-#[test]
-fn a_running_case_is_marked_running() {
-    let dir = scratch("sweep-running");
-    let sweep = dir.join("slot-study.toml");
-    let long = slot_study()
-        .replace("\"run.end_time\" = 0.03", "\"run.end_time\" = 30.0")
-        .replace("[3.0e-3, 4.0e-3]", "[3.0e-3]");
-    fs::write(&sweep, long).unwrap();
-    let out_dir = dir.join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_raceway"))
-        .args(["sweep", sweep.to_str().unwrap(), "--out"])
-        .arg(&out_dir)
-        .args(["--jobs", "1"])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let status_of = || Some(case_statuses(&out_dir)?.first()?.1.clone());
-    let started = Instant::now();
-    let mut seen = Vec::new();
-    while started.elapsed().as_secs() < 120 {
-        if let Some(s) = status_of() {
-            if seen.last() != Some(&s) {
-                seen.push(s.clone());
-            }
-            if s == "running" {
-                break;
-            }
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let sent = Command::new("kill")
-        .args(["-s", "INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let signalled = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if signalled.elapsed().as_secs() > 60 {
-            let _ = child.kill();
-            panic!("the sweep went on for a minute after SIGINT");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(
-        seen.last().map(String::as_str),
-        Some("running"),
-        "{seen:?}: {stderr}"
-    );
-    assert_eq!(out.status.code(), Some(130), "{stderr}");
-    assert_eq!(status_of().as_deref(), Some("interrupted"), "{stderr}");
-}
-
 /// `--emit slurm` writes the job array (one task per case) and the preparation's job, and runs
 /// nothing.
 #[test]
@@ -630,18 +528,6 @@ fn followers_move_with_their_axis() {
     assert!(stdout.contains(&words), "{stdout}");
 }
 
-/// True for a sweep file: a `base` key before any table.
-fn is_sweep(text: &str) -> bool {
-    text.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .take_while(|l| !l.starts_with('['))
-        .any(|l| {
-            l.strip_prefix("base")
-                .is_some_and(|r| r.trim_start().starts_with('='))
-        })
-}
-
 /// Every shipped sweep file validates (its cases against their base).
 #[test]
 fn shipped_sweeps_validate() {
@@ -717,158 +603,4 @@ fn only_runs_the_selected_cases_and_keeps_the_rest() {
     );
     assert!(stderr.contains("started blast_volume-0.003"), "{stderr}");
     assert_eq!(statuses(), ["completed", "completed"]);
-}
-
-/// A second sweep on a study's directory is refused, naming the first one's pid; a case whose
-/// run directory another process holds is left alone, marked so, and the sweep says it is not
-/// finished (exit 1).
-#[test]
-fn one_process_at_a_time_in_a_directory() {
-    let dir = scratch("sweep-lock");
-    let sweep = dir.join("slot-study.toml");
-    fs::write(&sweep, slot_study()).unwrap();
-    let out_dir = dir.join("out");
-    let args = sweep_args(&sweep, &out_dir, "1");
-    let me = std::process::id();
-
-    fs::create_dir_all(&out_dir).unwrap();
-    let study = hold_lock(&out_dir.join(".raceway-sweep.lock"));
-    let out = raceway(&args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains(&format!("is in use by another raceway sweep (pid {me})")),
-        "{stderr}"
-    );
-    assert!(!out_dir.join("sweep.csv").exists(), "nothing written");
-    drop(study);
-
-    let case = out_dir.join("cases/blast_volume-0.003");
-    fs::create_dir_all(&case).unwrap();
-    let run = hold_lock(&case.join(".raceway-run.lock"));
-    let out = raceway(&args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains(&format!(
-            "blast_volume-0.003: running elsewhere: its directory is held by raceway process {me}; left alone"
-        )),
-        "{stderr}"
-    );
-    assert!(
-        !case.join("series.csv").exists(),
-        "the held case is not run"
-    );
-    let csv = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
-    assert!(csv.contains(",running elsewhere,"), "{csv}");
-    assert!(
-        out_dir
-            .join("cases/blast_volume-0.004/analysis.json")
-            .is_file(),
-        "the other case runs"
-    );
-    drop(run);
-    let out = raceway(&args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("started blast_volume-0.003"), "{stderr}");
-}
-
-/// A two-case study run with `--jobs 1`: once the first case runs, `meanwhile` is done to the
-/// second's directory (as another process would), then the sweep ends. Returns the second
-/// case's directory, the sweep's exit status and stderr, and the two statuses.
-fn second_case_meanwhile(
-    name: &str,
-    meanwhile: impl FnOnce(&Path),
-) -> (PathBuf, Option<i32>, String, Vec<String>) {
-    let dir = scratch(name);
-    let sweep = dir.join("slot-study.toml");
-    let study = slot_study()
-        .replace("\"run.end_time\" = 0.03\n", "")
-        .replace(
-            "\"gas.inlet.0.blast_volume\" = [3.0e-3, 4.0e-3]",
-            "\"run.end_time\" = [0.05, 0.03]",
-        );
-    fs::write(&sweep, study).unwrap();
-    let out_dir = dir.join("out");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_raceway"))
-        .args(sweep_args(&sweep, &out_dir, "1"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The second case's name and both statuses, once the table is written.
-    let table = || -> Option<(String, Vec<String>)> {
-        let rows = case_statuses(&out_dir)?;
-        let second = rows.get(1)?.0.clone();
-        Some((second, rows.into_iter().map(|(_, status)| status).collect()))
-    };
-    let started = Instant::now();
-    let second = loop {
-        if let Some((name, s)) = table() {
-            if s[0] == "running" {
-                break name;
-            }
-        }
-        if started.elapsed().as_secs() > 120 {
-            let _ = child.kill();
-            panic!("the first case never ran");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    };
-    let case = out_dir.join("cases").join(&second);
-    fs::create_dir_all(&case).unwrap();
-    meanwhile(&case);
-    let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    let (_, statuses) = table().unwrap();
-    assert_eq!(statuses[0], "completed", "{stderr}");
-    assert!(!case.join("run.log").exists(), "not started: {stderr}");
-    (case, out.status.code(), stderr, statuses)
-}
-
-/// A case that another process takes while it waits in the queue is not started, and nothing
-/// in its directory is touched: the sweep checks the lock again before it starts a case.
-#[test]
-fn a_queued_case_taken_meanwhile_is_left_alone() {
-    let mut held = None;
-    let (case, code, stderr, statuses) = second_case_meanwhile("sweep-queued", |case| {
-        held = Some(hold_lock(&case.join(".raceway-run.lock")));
-        fs::write(case.join("series.csv"), "another run's rows\n").unwrap();
-    });
-    assert_eq!(statuses[1], "running elsewhere", "{stderr}");
-    assert_eq!(code, Some(1), "{stderr}");
-    let me = std::process::id();
-    assert!(
-        stderr.contains(&format!(
-            "running elsewhere: its directory is held by raceway process {me}"
-        )),
-        "{stderr}"
-    );
-    assert_eq!(
-        fs::read_to_string(case.join("series.csv")).unwrap(),
-        "another run's rows\n",
-        "not cleared"
-    );
-    drop(held);
-}
-
-/// A case queued to run afresh that another process has run meanwhile (it now has a
-/// checkpoint) is not started either: its task no longer fits, and `run --force` would remove
-/// that run.
-#[test]
-fn a_queued_case_run_meanwhile_is_not_cleared() {
-    let (case, code, stderr, statuses) = second_case_meanwhile("sweep-ran-meanwhile", |case| {
-        fs::write(case.join("checkpoint.bin"), "another run's checkpoint").unwrap();
-    });
-    assert_eq!(statuses[1], "pending", "{stderr}");
-    assert_eq!(code, Some(1), "{stderr}");
-    assert!(
-        stderr.contains("pending: another process ran it while it waited; run the sweep again"),
-        "{stderr}"
-    );
-    assert_eq!(
-        fs::read_to_string(case.join("checkpoint.bin")).unwrap(),
-        "another run's checkpoint"
-    );
 }

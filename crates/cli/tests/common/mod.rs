@@ -6,6 +6,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+pub mod study;
+
 /// Runs the binary under test with `args`.
 pub fn raceway(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_raceway"))
