@@ -1,5 +1,5 @@
-//! Throughput in particle-steps per second on the benchmark bed of `../shared/bench/`: 6 mm
-//! spheres on a loose lattice with random velocities, pouring and settling in a walled box
+//! Throughput in particle-steps per second on the LAMMPS comparison's bed
+//! (`tools/compare-lammps.py`): 6 mm spheres on a loose lattice with random velocities, pouring and settling in a walled box
 //! (k = 1.6e4 N/m, e = 0.9, μ = 0.3, Δt = 1e-5 s). Measured on a bed that has already fallen
 //! for 0.05 s, so that contacts are many, as in a packed bed.
 
