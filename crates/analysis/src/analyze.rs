@@ -103,9 +103,9 @@ pub struct Energy {
     pub dissipated_energy: f64,
 }
 
-/// The version of `analysis.json`'s contents, raised whenever they gain a field, so that a sweep
-/// writes a case's outputs again rather than keep a file without it.
-pub const FORMAT: u32 = 4;
+/// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
+/// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
+pub const FORMAT: u32 = 5;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -226,6 +226,13 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             .map(|c| resample(series.time(), c, frame.t0, frame.dt, frame.n))
     };
     let probe = pick_probe(&series, &series_path, opts)?;
+    let judged = (series.probes().into_iter().map(|p| format!("pressure_{p}")))
+        .chain(["kinetic_energy".to_owned()]);
+    for name in judged {
+        if let Some(c) = on_base(&name) {
+            finite(&c, &name, &frame, &series_path)?;
+        }
+    }
     let pressure = probe
         .as_ref()
         .map(|p| trace(&on_base(&format!("pressure_{p}")).unwrap(), &frame));
@@ -476,7 +483,11 @@ fn frame(
             format!("the window [{from}, {to}] s is empty"),
         ));
     }
-    let dt = series.spacing();
+    // The rows' own gaps differ from the interval by up to a DEM step; a base of any other
+    // length slides against them, and the interpolation then damps the short-term part.
+    let dt = info
+        .and_then(|i| i.series_interval)
+        .unwrap_or_else(|| series.interval());
     let n = ((to - from) / dt + 1e-9).floor() as usize + 1;
     let (cutoff, basis) = match (opts.cutoff, info.and_then(|i| i.tuyere.as_ref())) {
         (Some(c), _) => (c, "given on the command line".to_owned()),
@@ -504,6 +515,21 @@ fn frame(
         cutoff,
         basis,
     })
+}
+
+/// A signal the verdict reads must be a number throughout the window: a NaN would otherwise
+/// pass every comparison and read as no fluctuation at all.
+fn finite(values: &[f64], name: &str, f: &Frame, path: &Path) -> Result<(), AnalysisError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(AnalysisError::input(
+            path,
+            format!(
+                "`{name}` is not a finite number at t = {} s, inside the window",
+                f.t0 + k as f64 * f.dt
+            ),
+        )),
+    }
 }
 
 /// The cutoff must lie below the Nyquist frequency, and the window must hold three of its

@@ -56,6 +56,8 @@ pub struct RunInfo {
     pub efficiency_window: Option<[f64; 2]>,
     /// |g|, m/s².
     pub gravity: f64,
+    /// `output.series_interval`, s: what the rows of `series.csv` were written at.
+    pub series_interval: Option<f64>,
     /// The scenario's name.
     pub name: Option<String>,
     /// The whole summary, for the report's table of the scenario's numbers.
@@ -109,6 +111,9 @@ impl RunInfo {
             efficiency: v["efficiency"].as_f64(),
             efficiency_window: window,
             gravity,
+            series_interval: v["scenario"]["output"]["series_interval"]
+                .as_f64()
+                .filter(|i| i.is_finite() && *i > 0.0),
             name: v["scenario"]["name"].as_str().map(str::to_owned),
             summary: Some(v),
         }))

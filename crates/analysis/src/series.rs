@@ -59,6 +59,9 @@ impl Series {
                 c.push(v);
             }
             let t = &columns[0];
+            if !t[t.len() - 1].is_finite() {
+                return Err((i + 1, "the time is not a finite number".to_owned()));
+            }
             if t.len() > 1 && t[t.len() - 1] <= t[t.len() - 2] {
                 return Err((i + 1, "time does not increase".to_owned()));
             }
@@ -86,13 +89,16 @@ impl Series {
             .collect()
     }
 
-    /// The median spacing of the rows, s: the series interval (the last row, at the end of the
-    /// run, may be closer).
-    pub fn spacing(&self) -> f64 {
+    /// The mean spacing of the rows but the last, s: the series interval, for a series whose
+    /// interval is not known otherwise. A run writes its rows at the first step within half a
+    /// step of each multiple of the interval, so single gaps differ from it by up to a step (at
+    /// 7.5e-6 s steps and 1 ms rows, two gaps of 0.9975 ms to one of 1.005 ms) while their mean
+    /// does not; the median would be one of the two. The last row, at the end of the run, may be
+    /// closer than the interval and is left out.
+    pub fn interval(&self) -> f64 {
         let t = self.time();
-        let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        d.sort_by(f64::total_cmp);
-        d[d.len() / 2]
+        let last = if t.len() > 2 { t.len() - 2 } else { 1 };
+        (t[last] - t[0]) / last as f64
     }
 }
 
@@ -128,7 +134,21 @@ mod tests {
         let s = Series::parse("time,particles,pressure_tap\n0,3,1.5\n0.001,3,2.5\n").unwrap();
         assert_eq!(s.column("pressure_tap").unwrap(), &[1.5, 2.5]);
         assert_eq!(s.probes(), vec!["tap"]);
-        assert_eq!(s.spacing(), 0.001);
+        assert_eq!(s.interval(), 0.001);
+    }
+
+    #[test]
+    fn a_time_that_is_not_finite_names_its_line() {
+        let e = Series::parse("time,a\n0,1\nNaN,2\n").unwrap_err();
+        assert_eq!((e.0, e.1.as_str()), (3, "the time is not a finite number"));
+    }
+
+    /// Rows on the steps of 7.5e-6 s nearest each 1 ms (gaps of 0.9975, 0.9975 and 1.005 ms)
+    /// and a last row closer at the end of the run: the interval is the mean gap but the last.
+    #[test]
+    fn the_interval_is_the_mean_gap_without_the_last_row() {
+        let s = Series::parse("time,a\n0,1\n0.0009975,1\n0.001995,1\n0.003,1\n0.0031,1\n").unwrap();
+        assert!((s.interval() - 0.001).abs() < 1e-15, "{}", s.interval());
     }
 
     #[test]

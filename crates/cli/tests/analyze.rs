@@ -136,6 +136,51 @@ fn long_term_swing_is_unstable() {
     }
 }
 
+/// Rows as a run writes them, at the first 7.5e-6 s step within half a step of each 1 ms
+/// (gaps of 0.9975 and 1.005 ms, two to one), carrying a 1.5 Hz swing of 200 Pa (a cosine,
+/// which the detrending leaves whole over the window's three periods) and an
+/// alternation of ±200 Pa from row to row: variances 200²/2 = 20000 long-term and 40000
+/// short-term, a share of 1/3. On a base of the median gap, which slides across the rows, the
+/// interpolation kept about a third of the alternation's variance and read 0.6.
+#[test]
+fn rows_on_the_step_keep_their_short_term_variance() {
+    let dt = 7.5e-6;
+    for (name, interval) in [
+        ("known", "\"output\": {\"series_interval\": 0.001},"),
+        ("mean", ""),
+    ] {
+        let dir = scratch(&format!("analyze-snapped-{name}"));
+        let mut csv = String::from("time,kinetic_energy,pressure_tap\n");
+        let mut step = 0u64;
+        for k in 0..=3000u64 {
+            while (step as f64 + 0.5) * dt < k as f64 * 1e-3 {
+                step += 1;
+            }
+            let t = step as f64 * dt;
+            let swing = 200.0 * (2.0 * std::f64::consts::PI * 1.5 * t).cos();
+            let alternation = if k % 2 == 0 { 200.0 } else { -200.0 };
+            let _ = writeln!(csv, "{t},0.08,{}", 1800.0 + swing + alternation);
+        }
+        fs::write(dir.join("series.csv"), csv).unwrap();
+        let summary = format!(
+            r#"{{"scenario": {{{interval} "domain": {{"gravity": [0.0, 0.0, -9.81]}}}},
+                "derived": {{"full_blast": 0.8, "efficiency_margin": 0.2}}}}"#
+        );
+        fs::write(dir.join("summary.json"), summary).unwrap();
+        let out = raceway(&["analyze", dir.to_str().unwrap(), "--cutoff", "8.754"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let a = analysis(&dir);
+        let share = a["pressure"]["long_term_share"].as_f64().unwrap();
+        assert!((share - 1.0 / 3.0).abs() < 0.01, "{name}: {share}");
+        let base = a["sample_interval"].as_f64().unwrap();
+        assert!((base - 1e-3).abs() < 1e-9, "{name}: {base}");
+    }
+}
+
 /// Short-term noise alone is stable; planted stoppages of the burden make it unstable.
 #[test]
 fn noise_is_stable_and_repeated_stoppages_are_not() {
@@ -316,8 +361,23 @@ fn bad_input_exits_2_and_writes_nothing() {
         assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
         assert!(!dir.join("analysis.json").exists(), "{args:?}");
     }
-    // A truncated last row, as a killed run could leave it, names its line.
+    // A pressure that is not a number inside the window is named, with its time.
     let text = fs::read_to_string(dir.join("series.csv")).unwrap();
+    let mut rows: Vec<String> = text.lines().map(str::to_owned).collect();
+    let row = &mut rows[1501];
+    let comma = row.rfind(',').unwrap();
+    row.replace_range(comma + 1.., "NaN");
+    fs::write(dir.join("series.csv"), rows.join("\n") + "\n").unwrap();
+    let out = raceway(&["analyze", d]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`pressure_tap` is not a finite number at t = 1.5 s, inside the window"),
+        "{stderr}"
+    );
+    assert!(!dir.join("analysis.json").exists());
+    fs::write(dir.join("series.csv"), &text).unwrap();
+    // A truncated last row, as a killed run could leave it, names its line.
     fs::write(dir.join("series.csv"), &text[..text.len() - 30]).unwrap();
     let out = raceway(&["analyze", d]);
     let stderr = String::from_utf8_lossy(&out.stderr);
