@@ -105,7 +105,7 @@ pub struct Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 5;
+pub const FORMAT: u32 = 6;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;

@@ -3,8 +3,9 @@
 //!
 //! The descent is first smoothed by a centred moving mean (the particles above the roof are few,
 //! and their mean velocity at one row is noisy). An episode is a run of samples whose smoothed
-//! descent lies below `fraction` of the window's mean descent, lasting at least `min_duration`.
-//! A `NaN` sample (no particle above the roof) ends no episode and starts none.
+//! descent lies below `fraction` of the window's mean descent, lasting at least `min_duration`;
+//! two runs apart by less than the smoothing's width are one episode. A `NaN` sample (no
+//! particle above the roof) ends no episode and starts none.
 
 use serde::Serialize;
 
@@ -54,26 +55,37 @@ pub fn stoppages(
     let width = ((smoothing / dt).round() as usize).max(1);
     let smooth = moving_mean(descent, width);
     let threshold = fraction * mean;
-    let mut episodes = Vec::new();
+    // Runs below the threshold, as sample ranges [start, end).
+    let mut runs: Vec<(usize, usize)> = Vec::new();
     let mut start: Option<usize> = None;
-    let close = |s: usize, e: usize, out: &mut Vec<[f64; 2]>| {
-        if (e - s) as f64 * dt >= min_duration {
-            out.push([s as f64 * dt, e as f64 * dt]);
-        }
-    };
     for (i, &v) in smooth.iter().enumerate() {
         match (start, v.is_finite() && v < threshold) {
             (None, true) => start = Some(i),
             (Some(s), false) if v.is_finite() => {
-                close(s, i, &mut episodes);
+                runs.push((s, i));
                 start = None;
             }
             _ => {}
         }
     }
     if let Some(s) = start {
-        close(s, smooth.len(), &mut episodes);
+        runs.push((s, smooth.len()));
     }
+    // A gap shorter than the smoothing is finer than the smoothed descent can resolve: a
+    // descent hovering at the threshold crosses it back and forth there, which is one
+    // stoppage, not several.
+    let mut merged: Vec<(usize, usize)> = Vec::with_capacity(runs.len());
+    for r in runs {
+        match merged.last_mut() {
+            Some(last) if r.0 - last.1 < width => last.1 = r.1,
+            _ => merged.push(r),
+        }
+    }
+    let episodes: Vec<[f64; 2]> = merged
+        .into_iter()
+        .filter(|&(s, e)| (e - s) as f64 * dt >= min_duration)
+        .map(|(s, e)| [s as f64 * dt, e as f64 * dt])
+        .collect();
     // `+ 0.0`: the empty sum is −0.0, which would print as "-0%".
     let stopped: f64 = episodes.iter().map(|e| e[1] - e[0]).sum::<f64>() + 0.0;
     Stoppages {
@@ -115,6 +127,33 @@ mod tests {
             s.stopped_fraction
         );
         assert!((s.episodes[2][0] - 1.2).abs() < 0.003, "{:?}", s.episodes);
+    }
+
+    /// One stop of 0.12 s whose descent comes back to 2 mm/s for 6 ms in its middle, smoothed
+    /// over 21 samples: the smoothed descent peaks at 2 × 6/21 = 0.57 mm/s there, over the
+    /// threshold of 0.4 mm/s, for about 6 + 21 − 2 × 4.2 = 19 samples, fewer than the smoothing's
+    /// 21. So one stoppage, 0.12 s less the smoothing's erosion of 2 × 0.8 × 21/2 × 1 ms at its
+    /// ends, 0.103 s (not two of about 0.045 s each); and a second stop 50 ms later stays its own.
+    #[test]
+    fn a_stop_that_touches_the_threshold_is_one_stoppage() {
+        let dt = 1e-3;
+        let x: Vec<f64> = (0..2000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                let blip = (0.557..0.563).contains(&t);
+                let stopped = (0.5..0.62).contains(&t) || (0.67..0.75).contains(&t);
+                if stopped && !blip {
+                    0.0
+                } else {
+                    2e-3
+                }
+            })
+            .collect();
+        let s = stoppages(&x, dt, 2e-3, 0.2, 0.04, 0.021);
+        assert_eq!(s.count, 2, "{:?}", s.episodes);
+        let first = s.episodes[0][1] - s.episodes[0][0];
+        assert!((first - 0.103).abs() < 0.006, "{:?}", s.episodes);
+        assert!((s.episodes[1][0] - 0.67).abs() < 0.012, "{:?}", s.episodes);
     }
 
     #[test]
