@@ -99,6 +99,7 @@ enum Command {
     /// Validate a scenario and print the derived numbers, without running.
     Check {
         scenario: PathBuf,
+        /// Override a scalar key by its dotted path, e.g. run.end_time=0.5.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Do not time the first steps for the wall-time estimate.
