@@ -13,11 +13,11 @@ use std::path::Path;
 
 /// Writes the report of one run to `path`.
 pub fn write_run(path: &Path, a: &Analysis, figures: &[Figure]) -> Result<(), AnalysisError> {
-    let name = a.scenario.as_deref().unwrap_or(&a.run);
+    let name = title_name(a);
     let mut body = format!(
         "<h1>Raceway report: {}</h1>\n<p class=\"meta\">Run <code>{}</code> · window {}–{} s · \
          {} samples every {} s</p>\n",
-        escape(name),
+        escape(&name),
         escape(&a.run),
         num(a.window[0]),
         num(a.window[1]),
@@ -58,6 +58,17 @@ pub fn write_run(path: &Path, a: &Analysis, figures: &[Figure]) -> Result<(), An
     }
     let title = format!("Raceway report: {name}");
     write_atomic(path, html::page(&title, &body).as_bytes())
+}
+
+/// The scenario's name, and the run directory's where it says more: a study's cases share their
+/// base's name and differ by their directories (`lab-d8mm, diameter-0.012_blast_volume-0.0133`).
+fn title_name(a: &Analysis) -> String {
+    let dir = Path::new(&a.run).file_name().map(|d| d.to_string_lossy());
+    match (a.scenario.as_deref(), dir) {
+        (Some(name), Some(dir)) if dir != name => format!("{name}, {dir}"),
+        (Some(name), _) => name.to_owned(),
+        (None, _) => a.run.clone(),
+    }
 }
 
 /// The verdict, big and coloured, and its reasons.
@@ -456,8 +467,12 @@ mod tests {
             change.starts_with("<td>-1") && text.contains(&change),
             "{change}"
         );
-        // The scenario's name is escaped, never raw markup.
-        assert!(text.contains("synthetic &lt;slot&gt; &amp; co"));
+        // The scenario's name is escaped, never raw markup; the run directory's name follows it
+        // where it differs, as a study's cases' names do.
+        let dir_name = dir.file_name().unwrap().to_string_lossy();
+        assert!(text.contains(&format!(
+            "<h1>Raceway report: synthetic &lt;slot&gt; &amp; co, {dir_name}</h1>"
+        )));
         assert!(!text.contains("<slot>"));
         for remote in [
             "src=\"http",
