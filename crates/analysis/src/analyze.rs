@@ -105,7 +105,7 @@ pub struct Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 6;
+pub const FORMAT: u32 = 7;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -277,7 +277,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         .collect();
     let correlation = pressure
         .as_ref()
-        .map(|p| long_term_correlation(p, &kinetic, &frame));
+        .and_then(|p| long_term_correlation(p, &kinetic, &frame));
     let (blast_path, looped) = blast_schedule(&series);
     let analysis = Analysis {
         format: FORMAT,
@@ -322,10 +322,15 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     Ok((analysis, traces))
 }
 
-/// The correlation of two traces' long-term parts (below the window's cutoff frequency).
-fn long_term_correlation(a: &Trace, b: &Trace, f: &Frame) -> f64 {
-    let long = |t: &Trace| split(&detrend(&t.raw), f.dt, f.cutoff).long;
-    correlation(&long(a), &long(b))
+/// The correlation of two traces' long-term parts (below the window's cutoff frequency), or
+/// none where either signal is constant: what detrending leaves of a constant is rounding, and
+/// a correlation of rounding would read as a sign that is not there.
+fn long_term_correlation(a: &Trace, b: &Trace, f: &Frame) -> Option<f64> {
+    let long = |t: &Trace| {
+        let (mean, std) = mean_std(&t.raw);
+        (std > ROUNDING * mean.abs()).then(|| split(&detrend(&t.raw), f.dt, f.cutoff).long)
+    };
+    Some(correlation(&long(a)?, &long(b)?))
 }
 
 /// What the verdict weighs, from the window's statistics.

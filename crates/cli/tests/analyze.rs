@@ -178,6 +178,8 @@ fn rows_on_the_step_keep_their_short_term_variance() {
         assert!((share - 1.0 / 3.0).abs() < 0.01, "{name}: {share}");
         let base = a["sample_interval"].as_f64().unwrap();
         assert!((base - 1e-3).abs() < 1e-9, "{name}: {base}");
+        // The kinetic energy is constant: no long-term part, so no correlation to report.
+        assert!(a["pressure_kinetic_correlation"].is_null(), "{name}");
     }
 }
 
