@@ -3,6 +3,7 @@
 
 mod map;
 mod page;
+pub mod replicates;
 
 pub use map::draw;
 pub use page::write_html;
@@ -141,6 +142,28 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
 /// Writes `sweep.csv` atomically.
 pub fn write_csv(path: &Path, axes: &[Axis], cases: &[Case]) -> Result<(), crate::AnalysisError> {
     write_atomic(path, csv(axes, cases).as_bytes())
+}
+
+/// Writes `replicates.csv` atomically where an axis is the seed, and removes one left from an
+/// earlier form of the study where none is; true where it wrote the file.
+pub fn write_replicates(
+    path: &Path,
+    axes: &[Axis],
+    cases: &[Case],
+) -> Result<bool, crate::AnalysisError> {
+    match replicates::groups(axes, cases) {
+        Some(groups) => {
+            write_atomic(path, replicates::csv(axes, &groups).as_bytes())?;
+            Ok(true)
+        }
+        None => match std::fs::remove_file(path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(crate::AnalysisError::Io {
+                path: path.to_path_buf(),
+                source: e,
+            }),
+            _ => Ok(false),
+        },
+    }
 }
 
 #[cfg(test)]

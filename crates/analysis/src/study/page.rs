@@ -1,6 +1,7 @@
 //! `sweep.html`: the study's page, self-contained like a run's report: the table of cases, each
 //! linked to its own report, and the study's figures inlined.
 
+use super::replicates::{self, Group, Spread};
 use super::{Axis, Case};
 use crate::analyze::write_atomic;
 use crate::error::AnalysisError;
@@ -35,6 +36,7 @@ pub fn write_html(
         counts(cases)
     );
     let _ = write!(body, "<h2>Cases</h2>\n{}", case_table(axes, cases));
+    body.push_str(&replicate_section(axes, cases));
     if !figures.is_empty() {
         body.push_str("<h2>Figures</h2>\n");
     }
@@ -124,6 +126,84 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
     cells
 }
 
+/// Where an axis is the seed: the cases of each combination of the other axes taken together,
+/// how many runs had each verdict and how far their numbers spread.
+fn replicate_section(axes: &[Axis], cases: &[Case]) -> String {
+    let (Some(others), Some(groups)) = (
+        replicates::other_axes(axes),
+        replicates::groups(axes, cases),
+    ) else {
+        return String::new();
+    };
+    let mut head: Vec<&str> = others.iter().map(|a| a.key.as_str()).collect();
+    head.extend([
+        "Runs",
+        "Verdicts",
+        "Long-term share: mean ± std (range)",
+        "Efficiency η: mean ± std",
+        "Depth (mm): mean ± std",
+    ]);
+    let spread = |s: Option<Spread>, f: &dyn Fn(f64) -> String| {
+        s.map_or_else(
+            || NONE.to_owned(),
+            |s| match s.std {
+                Some(std) => format!("{} ± {}", f(s.mean), f(std)),
+                None => f(s.mean),
+            },
+        )
+    };
+    let rows: Vec<Vec<String>> = groups
+        .iter()
+        .map(|g| {
+            let mut cells: Vec<String> = g.values.iter().map(|v| escape(v)).collect();
+            let share = spread(g.long_term_share, &|v| format!("{:.1}%", 100.0 * v));
+            let range = g
+                .long_term_share
+                .filter(|s| s.n > 1)
+                .map_or_else(String::new, |s| {
+                    format!(" ({:.1}–{:.1}%)", 100.0 * s.min, 100.0 * s.max)
+                });
+            cells.extend([
+                match g.missing {
+                    0 => g.runs.to_string(),
+                    m => format!("{} ({m} without a result)", g.runs),
+                },
+                verdict_counts(g),
+                share + &range,
+                spread(g.efficiency, &|v| html::num(v)),
+                spread(g.depth_mean, &|v| html::num(1e3 * v)),
+            ]);
+            cells
+        })
+        .collect();
+    format!(
+        "<h2>Replicates</h2>\n<p>The cases of each combination of the other axes, one per value of \
+         <code>{}</code>: each run starts from a bed filled another way, so they are realizations of \
+         one set-up. The standard deviation is the sample's (n − 1); the standard error of the mean \
+         is it over √n.</p>\n{}",
+        replicates::SEED_KEY,
+        table("replicates", &head, &rows)
+    )
+}
+
+/// "2 stable · 1 unstable", leaving out the verdicts no run had.
+fn verdict_counts(g: &Group) -> String {
+    let parts: Vec<String> = [
+        (g.stable, Verdict::Stable),
+        (g.unstable, Verdict::Unstable),
+        (g.none, Verdict::None),
+    ]
+    .iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|&(n, v)| format!("{n} {}", badge(v)))
+    .collect();
+    if parts.is_empty() {
+        NONE.to_owned()
+    } else {
+        parts.join(" · ")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::tests::sample;
@@ -150,5 +230,39 @@ mod tests {
             figures.len()
         );
         assert!(!text.contains("src=\"http") && !text.contains("href=\"http"));
+        assert!(!text.contains("Replicates"), "no seed axis, no replicates");
+    }
+
+    /// The sample's second axis renamed to the seed: each diameter's three cases are one
+    /// group. At 0.008 the shares are none, 0.3 and 0.6 (mean 45.0%, std 0.15·√2 = 21.2%).
+    #[test]
+    fn a_seed_axis_adds_the_replicates_table() {
+        let (mut axes, cases) = sample();
+        axes[1].key = replicates::SEED_KEY.into();
+        let dir = crate::plots::tests::scratch("sweep-page-replicates");
+        let path = dir.join("sweep.html");
+        write_html(&path, "Seeds", &axes, &cases, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("<h2>Replicates</h2>"));
+        assert!(
+            text.contains("<td>45.0% ± 21.2% (30.0–60.0%)</td>"),
+            "{text}"
+        );
+        let label = |v: &str| format!("<span class=\"badge {v}\">{v}</span>");
+        let all = format!(
+            "1 {} · 1 {} · 1 {}",
+            label("stable"),
+            label("unstable"),
+            label("none")
+        );
+        assert!(
+            text.contains(&format!("<td>3</td><td>{all}</td>")),
+            "{text}"
+        );
+        // At 0.012 one case failed, and one share (the other run has none): no spread to give.
+        let two = format!("1 {} · 1 {}", label("stable"), label("none"));
+        let row =
+            format!("<td>0.012</td><td>2 (1 without a result)</td><td>{two}</td><td>30.0%</td>");
+        assert!(text.contains(&row), "{text}");
     }
 }

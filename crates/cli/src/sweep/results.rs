@@ -107,12 +107,18 @@ pub fn words(case: &Case) -> String {
     }
 }
 
-/// Writes `sweep.csv`, the study's plots and `sweep.html`. The table is the record: failing to
-/// write it is an error (false); the plots and the page only warn.
+/// Writes `sweep.csv`, `replicates.csv` where an axis is the seed, the study's plots and
+/// `sweep.html`. The tables are the record: failing to write them is an error (false); the plots
+/// and the page only warn.
 pub fn write(plan: &Plan, cases: &[Case]) -> bool {
     let axes = plan.axes();
     let csv = plan.out.join("sweep.csv");
     if let Err(e) = analysis::study::write_csv(&csv, &axes, cases) {
+        eprintln!("error: {e}");
+        return false;
+    }
+    let replicates = plan.out.join("replicates.csv");
+    if let Err(e) = analysis::study::write_replicates(&replicates, &axes, cases) {
         eprintln!("error: {e}");
         return false;
     }
