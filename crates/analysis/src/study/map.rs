@@ -7,6 +7,7 @@
 //! positions labelled with the values. Logarithms are taken here, so that every chart has plain
 //! `f64` coordinates and the tick labels say the values.
 
+use super::replicates::SEED_KEY;
 use super::{Axis, Case};
 use crate::error::AnalysisError;
 use crate::plots::colour::{colour_bar, series, viridis};
@@ -65,7 +66,11 @@ impl Scale {
         }
     }
 
+    /// A seed names a realization, not a magnitude: its values are labels.
     fn of_axis(axis: &Axis) -> Scale {
+        if axis.key == SEED_KEY {
+            return Scale::Category(axis.values.clone());
+        }
         let numbers: Option<Vec<f64>> = axis
             .values
             .iter()
@@ -665,6 +670,13 @@ mod tests {
         assert_eq!(lin, Scale::Linear);
         assert_eq!(lin.range([2.0, 2.0].into_iter()), 1.8..2.2);
         assert_eq!(Scale::Log.position(-1.0), None);
+        let seeds = Axis {
+            key: SEED_KEY.into(),
+            values: vec!["1".into(), "2".into(), "7".into()],
+        };
+        let seed = Scale::of_axis(&seeds);
+        assert_eq!(seed.place("7"), Some(2.0));
+        assert_eq!(seed.label(1.5), "");
     }
 
     #[test]
