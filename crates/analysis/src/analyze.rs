@@ -110,6 +110,12 @@ pub const FORMAT: u32 = 7;
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
 
+/// Whether a signal's spread is rounding ([`ROUNDING`]).
+fn constant(x: &[f64]) -> bool {
+    let (mean, std) = mean_std(x);
+    std <= ROUNDING * mean.abs()
+}
+
 /// Everything `analysis.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
@@ -134,7 +140,8 @@ pub struct Analysis {
     /// tap, and at another it may read differently.
     pub probes: Vec<ProbeReading>,
     pub kinetic_energy: SignalStats,
-    /// Of the long-term parts of pressure and kinetic energy, -1..1.
+    /// Of the long-term parts of pressure and kinetic energy, -1..1; `null` without a probe
+    /// or where either signal is constant.
     pub pressure_kinetic_correlation: Option<f64>,
     /// The burden's stoppages; `null` when it does not descend, or too little to judge them.
     pub burden: Option<Burden>,
@@ -326,10 +333,8 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
 /// none where either signal is constant: what detrending leaves of a constant is rounding, and
 /// a correlation of rounding would read as a sign that is not there.
 fn long_term_correlation(a: &Trace, b: &Trace, f: &Frame) -> Option<f64> {
-    let long = |t: &Trace| {
-        let (mean, std) = mean_std(&t.raw);
-        (std > ROUNDING * mean.abs()).then(|| split(&detrend(&t.raw), f.dt, f.cutoff).long)
-    };
+    let long =
+        |t: &Trace| (!constant(&t.raw)).then(|| split(&detrend(&t.raw), f.dt, f.cutoff).long);
     Some(correlation(&long(a)?, &long(b)?))
 }
 
@@ -615,7 +620,7 @@ fn segment(f: &Frame) -> usize {
 
 fn stats(t: &Trace, f: &Frame) -> SignalStats {
     let (mean, std) = mean_std(&t.raw);
-    if std <= ROUNDING * mean.abs() {
+    if constant(&t.raw) {
         // Detrending leaves rounding, which the split would count as all long-term.
         return SignalStats {
             mean,

@@ -145,23 +145,20 @@ pub fn write_csv(path: &Path, axes: &[Axis], cases: &[Case]) -> Result<(), crate
 }
 
 /// Writes `replicates.csv` atomically where an axis is the seed, and removes one left from an
-/// earlier form of the study where none is; true where it wrote the file.
+/// earlier form of the study where none is.
 pub fn write_replicates(
     path: &Path,
     axes: &[Axis],
     cases: &[Case],
-) -> Result<bool, crate::AnalysisError> {
+) -> Result<(), crate::AnalysisError> {
     match replicates::groups(axes, cases) {
-        Some(groups) => {
-            write_atomic(path, replicates::csv(axes, &groups).as_bytes())?;
-            Ok(true)
-        }
+        Some(groups) => write_atomic(path, replicates::csv(axes, &groups).as_bytes()),
         None => match std::fs::remove_file(path) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(crate::AnalysisError::Io {
                 path: path.to_path_buf(),
                 source: e,
             }),
-            _ => Ok(false),
+            _ => Ok(()),
         },
     }
 }

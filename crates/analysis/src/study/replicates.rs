@@ -11,8 +11,8 @@ use std::fmt::Write as _;
 /// The key whose values make replicates rather than another case.
 pub const SEED_KEY: &str = "run.seed";
 
-/// A number over the runs of a group that have it: the mean, the sample standard deviation
-/// (n − 1 in the denominator; `None` for one run) and the range.
+/// A number over the runs of a group that have it (finite): the mean, the sample standard
+/// deviation (n − 1 in the denominator; `None` for one run) and the range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Spread {
     pub n: usize,
@@ -24,6 +24,7 @@ pub struct Spread {
 
 impl Spread {
     fn of(values: &[f64]) -> Option<Spread> {
+        let values: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
         let n = values.len();
         if n == 0 {
             return None;
@@ -52,6 +53,8 @@ pub struct Group {
     pub none: usize,
     /// Cases of the group without a result yet (pending, running, failed).
     pub missing: usize,
+    /// Over the runs that opened a raceway (verdict stable or unstable): a run without one has
+    /// a depth of 0 and a share of a still bed's noise, which would blur the others.
     pub long_term_share: Option<Spread>,
     pub efficiency: Option<Spread>,
     pub depth_mean: Option<Spread>,
@@ -61,8 +64,11 @@ impl Group {
     fn of(values: Vec<String>, members: &[&Case]) -> Group {
         let results: Vec<&CaseResult> = members.iter().filter_map(|c| c.result.as_ref()).collect();
         let count = |v: Verdict| results.iter().filter(|r| r.verdict == v).count();
+        let open: Vec<&CaseResult> = (results.iter().copied())
+            .filter(|r| r.verdict != Verdict::None)
+            .collect();
         let spread = |f: fn(&CaseResult) -> Option<f64>| {
-            Spread::of(&results.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
+            Spread::of(&open.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
         };
         Group {
             values,
@@ -113,63 +119,40 @@ pub fn groups(axes: &[Axis], cases: &[Case]) -> Option<Vec<Group>> {
     )
 }
 
-/// The columns of `replicates.csv` after the other axes' keys.
-pub const COLUMNS: [&str; 14] = [
-    "runs",
-    "stable",
-    "unstable",
-    "none",
-    "missing",
-    "long_term_share_mean",
-    "long_term_share_std",
-    "long_term_share_min",
-    "long_term_share_max",
-    "efficiency_mean",
-    "efficiency_std",
-    "depth_mean",
-    "depth_std",
-    "depth_range",
-];
+/// The counts of `replicates.csv` after the other axes' keys; then `<number>_mean`, `_std`,
+/// `_min` and `_max` of each of [`NUMBERS`].
+pub const COUNTS: [&str; 5] = ["runs", "stable", "unstable", "none", "missing"];
 
-/// The text of `replicates.csv`: one row per group, the other axes' values, then [`COLUMNS`];
-/// empty fields where no run of the group has the number (a standard deviation needs two).
+/// The numbers whose spread `replicates.csv` gives (the depth is each run's mean depth, m).
+pub const NUMBERS: [&str; 3] = ["long_term_share", "efficiency", "depth"];
+
+/// The text of `replicates.csv`: one row per group, the other axes' values, then [`COUNTS`]
+/// and the spread of each of [`NUMBERS`]; empty fields where no run of the group has the
+/// number (a standard deviation needs two).
 pub fn csv(axes: &[Axis], groups: &[Group]) -> String {
-    let others: Vec<&str> = axes
-        .iter()
+    let mut head: Vec<String> = (axes.iter())
         .filter(|a| a.key != SEED_KEY)
-        .map(|a| a.key.as_str())
+        .map(|a| a.key.clone())
+        .chain(COUNTS.iter().map(|c| (*c).to_owned()))
         .collect();
-    let mut out = others
-        .iter()
-        .chain(COLUMNS.iter())
-        .copied()
-        .collect::<Vec<_>>()
-        .join(",");
+    for n in NUMBERS {
+        head.extend(["mean", "std", "min", "max"].map(|s| format!("{n}_{s}")));
+    }
+    let mut out = head.join(",");
     out.push('\n');
     let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
     for g in groups {
-        for v in &g.values {
-            let _ = write!(out, "{},", v.replace(',', ";"));
+        let mut fields: Vec<String> = g.values.iter().map(|v| v.replace(',', ";")).collect();
+        fields.extend([g.runs, g.stable, g.unstable, g.none, g.missing].map(|n| n.to_string()));
+        for s in [g.long_term_share, g.efficiency, g.depth_mean] {
+            fields.extend([
+                num(s.map(|s| s.mean)),
+                num(s.and_then(|s| s.std)),
+                num(s.map(|s| s.min)),
+                num(s.map(|s| s.max)),
+            ]);
         }
-        let (s, e, d) = (g.long_term_share, g.efficiency, g.depth_mean);
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            g.runs,
-            g.stable,
-            g.unstable,
-            g.none,
-            g.missing,
-            num(s.map(|s| s.mean)),
-            num(s.and_then(|s| s.std)),
-            num(s.map(|s| s.min)),
-            num(s.map(|s| s.max)),
-            num(e.map(|s| s.mean)),
-            num(e.and_then(|s| s.std)),
-            num(d.map(|s| s.mean)),
-            num(d.and_then(|s| s.std)),
-            num(d.map(|s| s.max - s.min)),
-        );
+        let _ = writeln!(out, "{}", fields.join(","));
     }
     out
 }
@@ -220,7 +203,8 @@ mod tests {
     }
 
     /// Hand values: shares 0.4, 0.5 and 0.9 have mean 0.6 and sample variance
-    /// (0.04 + 0.01 + 0.09) / 2 = 0.07, std 0.264575; one run alone has no std.
+    /// (0.04 + 0.01 + 0.09) / 2 = 0.07, std 0.264575; depths 0.06, 0.07 and 0.08 mean 0.07, std
+    /// 0.01. One run alone has no std, and a run without a raceway is counted, not spread.
     #[test]
     fn a_group_counts_its_verdicts_and_spreads_its_numbers() {
         let cases = vec![
@@ -229,33 +213,73 @@ mod tests {
             case("0.005", "2", Some(Verdict::Stable), 0.5, 0.07),
             case("0.006", "2", None, 0.0, 0.0),
             case("0.005", "3", Some(Verdict::Unstable), 0.9, 0.08),
-            case("0.006", "3", None, 0.0, 0.0),
+            case("0.006", "3", Some(Verdict::None), 0.7, 0.0),
         ];
         let g = groups(&axes(), &cases).unwrap();
         assert_eq!(g.len(), 2);
         assert_eq!(g[0].values, ["0.005"]);
-        assert_eq!(
-            (g[0].runs, g[0].stable, g[0].unstable, g[0].none),
-            (3, 2, 1, 0)
-        );
-        assert_eq!(g[0].missing, 0);
+        let counts = |g: &Group| (g.runs, g.stable, g.unstable, g.none, g.missing);
+        assert_eq!(counts(&g[0]), (3, 2, 1, 0, 0));
         let s = g[0].long_term_share.unwrap();
         assert!((s.mean - 0.6).abs() < 1e-12, "{s:?}");
         assert!((s.std.unwrap() - 0.07f64.sqrt()).abs() < 1e-12, "{s:?}");
         assert_eq!((s.min, s.max, s.n), (0.4, 0.9, 3));
-        assert_eq!((g[1].runs, g[1].missing), (1, 2));
-        assert_eq!(g[1].long_term_share.unwrap().std, None);
+        let d = g[0].depth_mean.unwrap();
+        assert!((d.mean - 0.07).abs() < 1e-12 && (d.std.unwrap() - 0.01).abs() < 1e-12);
+        assert_eq!(counts(&g[1]), (2, 1, 0, 1, 1));
+        let one = g[1].long_term_share.unwrap();
+        assert_eq!((one.n, one.mean, one.std), (1, 0.3, None));
 
         let text = csv(&axes(), &g);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
             lines[0],
-            "gas.inlet.0.diameter,runs,stable,unstable,none,missing,long_term_share_mean,\
-             long_term_share_std,long_term_share_min,long_term_share_max,efficiency_mean,\
-             efficiency_std,depth_mean,depth_std,depth_range"
+            "gas.inlet.0.diameter,runs,stable,unstable,none,missing,\
+             long_term_share_mean,long_term_share_std,long_term_share_min,long_term_share_max,\
+             efficiency_mean,efficiency_std,efficiency_min,efficiency_max,\
+             depth_mean,depth_std,depth_min,depth_max"
         );
-        assert!(lines[1].starts_with("0.005,3,2,1,0,0,0.6"), "{}", lines[1]);
-        assert_eq!(lines[2], "0.006,1,1,0,0,2,0.3,,0.3,0.3,0.01,,0.05,,0");
+        let std = 0.07f64.sqrt();
+        let depth = format!("{},{},0.06,0.08", d.mean, d.std.unwrap());
+        assert_eq!(
+            lines[1],
+            format!(
+                "0.005,3,2,1,0,0,{},{std},0.4,0.9,0.01,0,0.01,0.01,{depth}",
+                s.mean
+            )
+        );
+        assert_eq!(
+            lines[2],
+            "0.006,2,1,0,1,1,0.3,,0.3,0.3,0.01,,0.01,0.01,0.05,,0.05,0.05"
+        );
+    }
+
+    /// The seed first, a value with a comma, and a share that is not a number.
+    #[test]
+    fn the_seed_may_be_any_axis() {
+        let mut axes = axes();
+        axes.reverse();
+        axes[1].values = vec!["a,b".into()];
+        let mut cases = vec![
+            case("a,b", "1", Some(Verdict::Stable), 0.2, 0.05),
+            case("a,b", "2", Some(Verdict::Stable), f64::NAN, 0.05),
+        ];
+        for c in &mut cases {
+            c.values.reverse();
+        }
+        let g = groups(&axes, &cases).unwrap();
+        assert_eq!(g.len(), 1);
+        assert_eq!(g[0].values, ["a,b"]);
+        assert_eq!(g[0].long_term_share.unwrap().n, 1, "NaN left out");
+        let text = csv(&axes, &g);
+        assert!(text.starts_with("gas.inlet.0.diameter,runs,"), "{text}");
+        assert!(
+            text.lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("a;b,2,2,0,0,0,0.2,,"),
+            "{text}"
+        );
     }
 
     #[test]
