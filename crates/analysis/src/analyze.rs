@@ -11,7 +11,7 @@ use crate::signal::{
     autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
     Spectrum,
 };
-use crate::verdict::{judge, Evidence, Thresholds, Verdict};
+use crate::verdict::{judge, marginal_share, Evidence, Thresholds, Verdict};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -105,7 +105,7 @@ pub struct Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 7;
+pub const FORMAT: u32 = 8;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -273,6 +273,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         travel,
     );
     let (verdict, reasons) = judge(&evidence, &opts.thresholds);
+    let marginal = marginal_share(&evidence, verdict, &opts.thresholds);
     let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
     let depth = on_base("raceway_depth");
     let thirds = depth.as_deref().and_then(Thirds::of);
@@ -280,6 +281,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let caveats = (caveats(&on_base).into_iter())
         .chain(tuyere.as_ref().and_then(Tuyere::supersonic))
         .chain(settling)
+        .chain(marginal)
         .chain(probes_disagree(&probes, probe.as_deref()))
         .collect();
     let correlation = pressure

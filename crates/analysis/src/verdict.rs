@@ -41,6 +41,11 @@ pub struct Thresholds {
     /// so among its caveats, when its mean depth over the window's last third differs from that
     /// over its first third by more than this fraction of the window's mean depth.
     pub settle_change: f64,
+    /// Not part of the verdict: where it turns on the pressure's long-term share, and the share
+    /// lies within this of `long_term_share`, a caveat says another realization of the bed may
+    /// turn it. Between beds filled from different seeds the quick slot's shares scattered by
+    /// a sample std of 0.05, so the default is two of those.
+    pub share_margin: f64,
 }
 
 impl Default for Thresholds {
@@ -57,6 +62,7 @@ impl Default for Thresholds {
             min_stopped_fraction: 0.05,
             min_travel: 1.0,
             settle_change: 0.1,
+            share_margin: 0.1,
         }
     }
 }
@@ -69,7 +75,7 @@ impl Thresholds {
     }
 
     /// The names, as `--threshold` takes them, in table order.
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "open_fraction",
         "min_depth",
         "long_term_share",
@@ -81,6 +87,7 @@ impl Thresholds {
         "min_stopped_fraction",
         "min_travel",
         "settle_change",
+        "share_margin",
     ];
 
     fn slot(&mut self, name: &str) -> Option<&mut f64> {
@@ -96,6 +103,7 @@ impl Thresholds {
             "min_stopped_fraction" => &mut self.min_stopped_fraction,
             "min_travel" => &mut self.min_travel,
             "settle_change" => &mut self.settle_change,
+            "share_margin" => &mut self.share_margin,
             _ => return None,
         })
     }
@@ -214,6 +222,35 @@ fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) ->
     present
 }
 
+/// A caveat where a raceway's verdict turns on the pressure's long-term share (its amplitude is
+/// past its floor and the burden does not stop repeatedly) and the share lies within
+/// `share_margin` of its threshold: one run's share is a sample, and near the threshold another
+/// bed may read the other side of it.
+pub fn marginal_share(e: &Evidence, verdict: Verdict, th: &Thresholds) -> Option<String> {
+    let (share, amplitude) = e.long_term?;
+    let turns_on_share = verdict != Verdict::None
+        && amplitude >= th.long_term_amplitude
+        && !repeated_stoppages(e, th);
+    (turns_on_share && (share - th.long_term_share).abs() < th.share_margin).then(|| {
+        format!(
+            "the verdict turns on the pressure's long-term share, {:.0}%, within {:.0} points of \
+             the {:.0}% threshold (share_margin): one run's share is a sample, and another \
+             realization of the bed may read the other side of it; run replicates (`run.seed` \
+             as a sweep axis) before reading this verdict as a finding",
+            100.0 * share,
+            100.0 * th.share_margin,
+            100.0 * th.long_term_share
+        )
+    })
+}
+
+/// Whether the burden stops repeatedly: enough stoppages over enough of the window.
+fn repeated_stoppages(e: &Evidence, th: &Thresholds) -> bool {
+    e.stoppages.is_some_and(|(count, fraction)| {
+        count as f64 >= th.min_stoppages && fraction >= th.min_stopped_fraction
+    })
+}
+
 /// Whether the burden stops repeatedly, with its reason.
 fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
     let Some((count, fraction)) = e.stoppages else {
@@ -227,7 +264,7 @@ fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> 
         });
         return false;
     };
-    let present = count as f64 >= th.min_stoppages && fraction >= th.min_stopped_fraction;
+    let present = repeated_stoppages(e, th);
     reasons.push(format!(
         "{}: {count} stoppages of the burden descent (min_stoppages {}), stopped {:.0}% of the \
          window (min_stopped_fraction {:.0}%)",
@@ -278,6 +315,35 @@ mod tests {
         // One stoppage is not repeated.
         e.stoppages = Some((1, 0.2));
         assert_eq!(judge(&e, &th).0, Verdict::Stable);
+    }
+
+    /// The caveat comes where the share decides and lies within 0.1 of 0.5, on either side; not
+    /// where the amplitude is under its floor, nor where stoppages make it unstable anyway.
+    #[test]
+    fn a_share_near_its_threshold_is_marginal() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        let caveat = |e: &Evidence| marginal_share(e, judge(e, &th).0, &th);
+        for (share, marginal) in [(0.45, true), (0.55, true), (0.39, false), (0.61, false)] {
+            e.long_term = Some((share, 0.08));
+            assert_eq!(caveat(&e).is_some(), marginal, "{share}");
+        }
+        e.long_term = Some((0.45, 0.01));
+        assert!(caveat(&e).is_none(), "the amplitude decides");
+        e.long_term = Some((0.45, 0.08));
+        e.stoppages = Some((3, 0.2));
+        assert!(
+            caveat(&e).is_none(),
+            "unstable by stoppages whatever the share"
+        );
+        e.stoppages = None;
+        let text = caveat(&e).unwrap();
+        assert!(
+            text.contains("45%") && text.contains("share_margin"),
+            "{text}"
+        );
+        e.open_fraction = Some(0.1);
+        assert!(caveat(&e).is_none(), "no raceway, no verdict to turn");
     }
 
     #[test]

@@ -137,42 +137,51 @@ fn long_term_swing_is_unstable() {
 }
 
 /// Rows as a run writes them, at the first 7.5e-6 s step within half a step of each 1 ms
-/// (gaps of 0.9975 and 1.005 ms, two to one), carrying a 1.5 Hz swing of 200 Pa (a cosine,
-/// which the detrending leaves whole over the window's three periods) and an
-/// alternation of ±200 Pa from row to row: variances 200²/2 = 20000 long-term and 40000
+/// (gaps of 0.9975 and 1.005 ms, two to one), carrying a 1.5 Hz swing of `swing` Pa (a cosine,
+/// which the detrending leaves whole over the window's three periods) and an alternation of
+/// ±200 Pa from row to row, over a constant kinetic energy and a still cavity (50 mm deep, 40 mm high, 1e-4 m³). `interval`
+/// is the summary's `output` entry, or empty for none.
+fn snapped_run(dir: &Path, interval: &str, swing: f64) {
+    let dt = 7.5e-6;
+    let mut csv = String::from(
+        "time,kinetic_energy,raceway_depth,raceway_height,raceway_volume,pressure_tap\n",
+    );
+    let mut step = 0u64;
+    for k in 0..=3000u64 {
+        while (step as f64 + 0.5) * dt < k as f64 * 1e-3 {
+            step += 1;
+        }
+        let t = step as f64 * dt;
+        let slow = swing * (2.0 * std::f64::consts::PI * 1.5 * t).cos();
+        let alternation = if k % 2 == 0 { 200.0 } else { -200.0 };
+        let p = 1800.0 + slow + alternation;
+        let _ = writeln!(csv, "{t},0.08,0.05,0.04,1e-4,{p}");
+    }
+    fs::write(dir.join("series.csv"), csv).unwrap();
+    let summary = format!(
+        r#"{{"scenario": {{{interval} "domain": {{"gravity": [0.0, 0.0, -9.81]}}}},
+            "derived": {{"full_blast": 0.8, "efficiency_margin": 0.2}}}}"#
+    );
+    fs::write(dir.join("summary.json"), summary).unwrap();
+    let out = raceway(&["analyze", dir.to_str().unwrap(), "--cutoff", "8.754"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A swing of 200 Pa against the alternation: variances 200²/2 = 20000 long-term and 40000
 /// short-term, a share of 1/3. On a base of the median gap, which slides across the rows, the
 /// interpolation kept about a third of the alternation's variance and read 0.6.
 #[test]
 fn rows_on_the_step_keep_their_short_term_variance() {
-    let dt = 7.5e-6;
     for (name, interval) in [
         ("known", "\"output\": {\"series_interval\": 0.001},"),
         ("mean", ""),
     ] {
         let dir = scratch(&format!("analyze-snapped-{name}"));
-        let mut csv = String::from("time,kinetic_energy,pressure_tap\n");
-        let mut step = 0u64;
-        for k in 0..=3000u64 {
-            while (step as f64 + 0.5) * dt < k as f64 * 1e-3 {
-                step += 1;
-            }
-            let t = step as f64 * dt;
-            let swing = 200.0 * (2.0 * std::f64::consts::PI * 1.5 * t).cos();
-            let alternation = if k % 2 == 0 { 200.0 } else { -200.0 };
-            let _ = writeln!(csv, "{t},0.08,{}", 1800.0 + swing + alternation);
-        }
-        fs::write(dir.join("series.csv"), csv).unwrap();
-        let summary = format!(
-            r#"{{"scenario": {{{interval} "domain": {{"gravity": [0.0, 0.0, -9.81]}}}},
-                "derived": {{"full_blast": 0.8, "efficiency_margin": 0.2}}}}"#
-        );
-        fs::write(dir.join("summary.json"), summary).unwrap();
-        let out = raceway(&["analyze", dir.to_str().unwrap(), "--cutoff", "8.754"]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        snapped_run(&dir, interval, 200.0);
         let a = analysis(&dir);
         let share = a["pressure"]["long_term_share"].as_f64().unwrap();
         assert!((share - 1.0 / 3.0).abs() < 0.01, "{name}: {share}");
@@ -180,7 +189,33 @@ fn rows_on_the_step_keep_their_short_term_variance() {
         assert!((base - 1e-3).abs() < 1e-9, "{name}: {base}");
         // The kinetic energy is constant: no long-term part, so no correlation to report.
         assert!(a["pressure_kinetic_correlation"].is_null(), "{name}");
+        // 1/3 is 17 points from the threshold: not marginal.
+        let caveats = a["caveats"].to_string();
+        assert!(!caveats.contains("share_margin"), "{caveats}");
     }
+}
+
+/// A swing of 200·√2 Pa: long-term variance 40000, as much as the short-term part, a share of
+/// 1/2, on the threshold. With a raceway and no burden columns the verdict turns on it, so it
+/// carries the caveat.
+#[test]
+fn a_share_on_the_threshold_is_flagged() {
+    let dir = scratch("analyze-marginal");
+    snapped_run(
+        &dir,
+        "\"output\": {\"series_interval\": 0.001},",
+        200.0 * 2f64.sqrt(),
+    );
+    let a = analysis(&dir);
+    let share = a["pressure"]["long_term_share"].as_f64().unwrap();
+    assert!((share - 0.5).abs() < 0.01, "{share}");
+    assert_eq!(a["verdict"], "unstable");
+    let caveats = a["caveats"].to_string();
+    assert!(caveats.contains("share_margin"), "{caveats}");
+    assert!(
+        !caveats.contains("  "),
+        "one sentence, no runs of spaces: {caveats}"
+    );
 }
 
 /// Short-term noise alone is stable; planted stoppages of the burden make it unstable.
