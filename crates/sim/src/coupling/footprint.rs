@@ -148,7 +148,11 @@ impl Footprint {
     }
 
     /// Calls `f(cell, share)` for the cells of `range` along axis `a` in order, each share the
-    /// volume below the cell's upper plane less that below the previous cell's.
+    /// volume below the cell's upper plane less that below the previous cell's. The fraction
+    /// below is held within [previous, 1]: where a sphere's edge touches a plane, rounding can
+    /// put [`segment_fraction`] a hair above 1, and the cell beyond would get a negative share,
+    /// a negative solid volume in a cell the sphere only touches (and, in an empty cell, a
+    /// negative drag the gas solver refuses).
     #[inline]
     pub(super) fn for_each_share(
         &self,
@@ -160,7 +164,7 @@ impl Footprint {
     ) {
         let mut below = 0.0;
         for cc in range.0..=range.1 {
-            let top = self.below_top(a, cc, range, x, r);
+            let top = self.below_top(a, cc, range, x, r).clamp(below, 1.0);
             f(cc, top - below);
             below = top;
         }

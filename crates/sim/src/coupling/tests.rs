@@ -59,6 +59,44 @@ fn segment_fraction_hand_values() {
     assert_eq!(segment_fraction(-2.0 * r, r), 0.0);
 }
 
+/// Spheres whose edge lies within a few ulps of a cell's plane, along each axis: every share is
+/// ≥ 0 and they sum to 1. Unclamped, rounding put the fraction below the plane a hair above 1
+/// at such a touch (at x = 0.04700000000000014, r = 0.003, cells of 10 mm: −2.2e-16 in the next
+/// cell), which left a negative solid volume in a cell the sphere only touched.
+#[test]
+fn a_sphere_touching_a_plane_gives_no_negative_share() {
+    let grid = Grid::new([8, 8, 8], [0.0; 3], [0.08, 0.08, 0.08]).unwrap();
+    let mut foot = Footprint::default();
+    foot.place(&grid, 0.003);
+    let r = 0.003;
+    let mut cases = 0;
+    for plane in 1..8 {
+        let at = plane as f64 * 0.01;
+        for side in [-r, r] {
+            let mut x = at + side;
+            for _ in 0..64 {
+                x = f64::from_bits(x.to_bits() + 1);
+                let c = 0.0351;
+                for centre in [
+                    DVec3::new(x, c, c),
+                    DVec3::new(c, x, c),
+                    DVec3::new(c, c, x),
+                ] {
+                    let (mut sum, mut least) = (0.0, f64::INFINITY);
+                    foot.for_each_cell_of(centre, r, 1.0, |_, w| {
+                        sum += w;
+                        least = least.min(w);
+                    });
+                    assert!(least >= 0.0, "{centre}: a share of {least}");
+                    assert!((sum - 1.0).abs() < 1e-15, "{centre}: {sum}");
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 7 * 2 * 64 * 3);
+}
+
 #[test]
 fn smoothing_conserves_and_spreads() {
     let grid = Grid::new([8, 1, 6], [0.0; 3], [0.08, 0.01, 0.06]).unwrap();
