@@ -122,6 +122,11 @@ enum Command {
         /// they are, and those already done still appear in the results.
         #[arg(long, value_name = "PATTERN")]
         only: Vec<String>,
+        /// Continue cases (and the preparation) from checkpoints written by another build of
+        /// raceway, as `raceway resume --other-build` does: they go on, but not bit for bit as
+        /// with the build that started them.
+        #[arg(long)]
+        other_build: bool,
     },
 }
 
@@ -190,12 +195,14 @@ fn main() -> ExitCode {
             jobs,
             emit,
             only,
+            other_build,
         } => sweep::command(&sweep::Args {
             sweep: &sweep,
             out: out.as_deref(),
             jobs,
             emit,
             only: &only,
+            other_build,
         }),
         Command::Analyze {
             dir,

@@ -443,6 +443,31 @@ fn emit_slurm_writes_scripts_only() {
     assert!(out_dir.join("prep.slurm").is_file());
     assert!(!out_dir.join("cases").exists());
     assert!(!out_dir.join("prep").exists());
+    // Resumes go on from another build's checkpoints only when asked.
+    let resume = "resume \"$dir\" --end-time \"$end\" --threads";
+    assert!(script.contains(resume), "{script}");
+    let other_dir = dir.join("other");
+    let out = raceway(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        other_dir.to_str().unwrap(),
+        "--emit",
+        "slurm",
+        "--other-build",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for s in ["sweep.slurm", "prep.slurm"] {
+        let text = fs::read_to_string(other_dir.join(s)).unwrap();
+        assert!(
+            text.contains("--end-time \"$end\" --other-build --threads"),
+            "{s}: {text}"
+        );
+    }
     // Both scripts are valid bash, quoting included (the directory has a space).
     for s in ["sweep.slurm", "prep.slurm"] {
         if let Ok(check) = Command::new("bash").arg("-n").arg(out_dir.join(s)).output() {

@@ -49,6 +49,8 @@ pub struct Args<'a> {
     pub emit: Option<Emit>,
     /// `--only`: patterns of the case names to run (empty: every case).
     pub only: &'a [String],
+    /// `--other-build`: continue checkpoints written by another build.
+    pub other_build: bool,
 }
 
 pub fn command(args: &Args) -> ExitCode {
@@ -56,13 +58,14 @@ pub fn command(args: &Args) -> ExitCode {
         eprintln!("error: --jobs must be at least 1");
         return ExitCode::from(2);
     }
-    let plan = match spec::load(args.sweep).and_then(|s| plan::build(s, args.out)) {
+    let mut plan = match spec::load(args.sweep).and_then(|s| plan::build(s, args.out)) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
+    plan.other_build = args.other_build;
     let conflicts = reuse::conflicts(&plan);
     if !conflicts.is_empty() {
         for c in &conflicts {
@@ -308,7 +311,7 @@ fn resume_time(dir: &Path) -> Option<f64> {
 fn case_task(plan: &Plan, id: usize, c: &CasePlan, state: State) -> Task {
     let dir = plan.case_dir(c);
     let (args, how, start_time) = if state == State::Resume {
-        let args = resume_args(&dir, c.end_time);
+        let args = resume_args(&dir, c.end_time, plan.other_build);
         let from = resume_time(&dir).unwrap_or(c.start_time);
         (args, format!("resume from t = {from:.4} s"), from)
     } else {
@@ -349,13 +352,19 @@ fn run_args(plan: &Plan, dir: &Path, sets: &[String]) -> Vec<String> {
     args
 }
 
-fn resume_args(dir: &Path, end_time: f64) -> Vec<String> {
-    vec![
+/// `raceway resume` of `dir` to `end_time`, and with `--other-build` where the study was
+/// asked to go on from another build's checkpoints.
+fn resume_args(dir: &Path, end_time: f64, other_build: bool) -> Vec<String> {
+    let mut args = vec![
         "resume".to_owned(),
         dir.to_string_lossy().into_owned(),
         "--end-time".to_owned(),
         end_time.to_string(),
-    ]
+    ];
+    if other_build {
+        args.push("--other-build".to_owned());
+    }
+    args
 }
 
 /// Runs the shared preparation unless it is done, with every core. If it does not complete,
@@ -372,7 +381,7 @@ fn prepare(
     let state = results::state(&dir, prep.end_time);
     let (args, how) = match state {
         State::Done => return Ok(()),
-        State::Resume => (resume_args(&dir, prep.end_time), "resume"),
+        State::Resume => (resume_args(&dir, prep.end_time, plan.other_build), "resume"),
         State::Fresh => (run_args(plan, &dir, &prep.sets), "run"),
     };
     let task = Task {
@@ -462,5 +471,19 @@ fn finish(plan: &Plan, cases: &[Case], selected: &[bool], stopped: bool, wrote: 
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resume_takes_another_build_only_when_asked() {
+        let dir = Path::new("runs/study/cases/a");
+        let plain = resume_args(dir, 3.6, false);
+        assert_eq!(plain, ["resume", "runs/study/cases/a", "--end-time", "3.6"]);
+        let other = resume_args(dir, 3.6, true);
+        assert_eq!(other.last().map(String::as_str), Some("--other-build"));
     }
 }

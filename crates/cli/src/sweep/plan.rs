@@ -28,6 +28,8 @@ pub struct Plan {
     pub cutoff: Option<f64>,
     /// How the cutoff was chosen, for the user.
     pub cutoff_basis: String,
+    /// `--other-build`: resumes go on from checkpoints another build wrote.
+    pub other_build: bool,
 }
 
 /// One case: a point of the grid.
@@ -98,6 +100,7 @@ pub fn build(spec: Spec, out: Option<&Path>) -> Result<Plan, SpecError> {
         not_shared: None,
         cutoff,
         cutoff_basis,
+        other_build: false,
     };
     match shared_start(&plan.spec, &base_sc) {
         Ok(start) => share(&mut plan, start)?,

@@ -127,17 +127,24 @@ fn slurm_safe(s: &str) -> String {
 /// Skip when completed, resume from a checkpoint, else run afresh with `--force`, which clears
 /// what an earlier attempt left but for its `run.log`, under the run's own lock (as the local
 /// sweep does): the body of both scripts. `$dir`, `$end` and the array `set_args` are set before
-/// it.
-fn run_or_resume() -> &'static str {
-    r#"mkdir -p "$dir"
+/// it. With `--other-build` the resume goes on from another build's checkpoint.
+fn run_or_resume(plan: &Plan) -> String {
+    let other = if plan.other_build {
+        " --other-build"
+    } else {
+        ""
+    };
+    format!(
+        r#"mkdir -p "$dir"
 if completed "$dir"; then
   echo "$dir: completed already"
 elif [ -f "$dir/checkpoint.bin" ]; then
-  "$raceway" resume "$dir" --end-time "$end" --threads "$threads" --quiet >>"$dir/run.log" 2>&1
+  "$raceway" resume "$dir" --end-time "$end"{other} --threads "$threads" --quiet >>"$dir/run.log" 2>&1
 else
-  "$raceway" run "$base" --out "$dir" --force "${set_args[@]}" --threads "$threads" --quiet >>"$dir/run.log" 2>&1
+  "$raceway" run "$base" --out "$dir" --force "${{set_args[@]}}" --threads "$threads" --quiet >>"$dir/run.log" 2>&1
 fi
 "#
+    )
 }
 
 /// `prep.slurm`: the base with `[set]` to the blast start.
@@ -156,7 +163,7 @@ fn prep_script(plan: &Plan, exe: &Path) -> String {
         "dir=\"$out/prep\"\nend={}\nset_args=({})\n{}",
         prep.end_time,
         words(&sets),
-        run_or_resume()
+        run_or_resume(plan)
     );
     s
 }
@@ -187,7 +194,7 @@ fn sweep_script(plan: &Plan, exe: &Path) -> String {
          sets_var=\"sets_${{i}}[@]\"\n\
          set_args=(\"${{!sets_var}}\")\n\
          {}\"$raceway\" analyze \"$dir\" {} >>\"$dir/run.log\" 2>&1",
-        run_or_resume(),
+        run_or_resume(plan),
         words(&analyze_args(plan))
     );
     s
