@@ -170,8 +170,8 @@ fn replicate_section(axes: &[Axis], cases: &[Case]) -> String {
                 },
                 verdict_counts(g),
                 share + &range,
-                spread(g.efficiency, &|v| html::num(v)),
-                spread(g.depth_mean, &|v| html::num(1e3 * v)),
+                scaled(g.efficiency, 1.0),
+                scaled(g.depth_mean, 1e3),
             ]);
             cells
         })
@@ -184,6 +184,36 @@ fn replicate_section(axes: &[Axis], cases: &[Case]) -> String {
         replicates::SEED_KEY,
         table("replicates", &head, &rows)
     )
+}
+
+/// A spread's mean ± std scaled by `factor` ([`mean_pm`]), or its one value.
+fn scaled(s: Option<Spread>, factor: f64) -> String {
+    s.map_or_else(
+        || NONE.to_owned(),
+        |s| match s.std {
+            Some(std) => mean_pm(factor * s.mean, factor * std),
+            None => html::num(factor * s.mean),
+        },
+    )
+}
+
+/// `mean ± std` in one notation, to the std's second significant figure: `0.01050 ± 0.00013`,
+/// or with a common power of ten where the mean is under 1e-3 or from 1e6 (`(3.60 ± 0.12)e-8`).
+fn mean_pm(mean: f64, std: f64) -> String {
+    if !(std.is_finite() && std > 0.0 && mean.is_finite()) {
+        return html::num(mean);
+    }
+    let decimals = |s: f64| (1 - s.log10().floor() as i32).clamp(0, 12) as usize;
+    let e = if mean == 0.0 { std } else { mean.abs() }.log10().floor() as i32;
+    if (-3..6).contains(&e) {
+        let d = decimals(std);
+        format!("{mean:.d$} ± {std:.d$}")
+    } else {
+        let p = 10f64.powi(e);
+        let (m, s) = (mean / p, std / p);
+        let d = decimals(s);
+        format!("({m:.d$} ± {s:.d$})e{e}")
+    }
 }
 
 /// "2 stable · 1 unstable", leaving out the verdicts no run had.
@@ -208,6 +238,20 @@ fn verdict_counts(g: &Group) -> String {
 mod tests {
     use super::super::tests::sample;
     use super::*;
+
+    /// By hand: std 1.2755e-4 has its second significant figure at 1e-5, five decimals; std
+    /// 0.874 at 1e-2, two; a mean of 3.6e-8 takes the power e-8, its std 0.12 of it.
+    #[test]
+    fn a_mean_and_its_spread_share_one_notation() {
+        assert_eq!(
+            mean_pm(0.010500783550788477, 1.2755e-4),
+            "0.01050 ± 0.00013"
+        );
+        assert_eq!(mean_pm(74.77112626313337, 0.8743), "74.77 ± 0.87");
+        assert_eq!(mean_pm(3.6e-8, 1.2e-9), "(3.60 ± 0.12)e-8");
+        assert_eq!(mean_pm(1250.0, 30.0), "1250 ± 30");
+        assert_eq!(mean_pm(0.5, 0.0), "0.5");
+    }
 
     #[test]
     fn the_page_links_cases_and_inlines_figures() {
