@@ -447,20 +447,7 @@ fn emit_slurm_writes_scripts_only() {
     let resume = "resume \"$dir\" --end-time \"$end\" --threads";
     assert!(script.contains(resume), "{script}");
     let other_dir = dir.join("other");
-    let out = raceway(&[
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--out",
-        other_dir.to_str().unwrap(),
-        "--emit",
-        "slurm",
-        "--other-build",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    emit_slurm_with(&sweep, &other_dir, &["--other-build"]);
     for s in ["sweep.slurm", "prep.slurm"] {
         let text = fs::read_to_string(other_dir.join(s)).unwrap();
         assert!(
@@ -482,14 +469,21 @@ fn emit_slurm_writes_scripts_only() {
 
 /// `raceway sweep SWEEP --out OUT --emit slurm`, which must succeed: its standard output.
 fn emit_slurm(sweep: &Path, out_dir: &Path) -> String {
-    let out = raceway(&[
+    emit_slurm_with(sweep, out_dir, &[])
+}
+
+/// [`emit_slurm`] with more options after it.
+fn emit_slurm_with(sweep: &Path, out_dir: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
         "sweep",
         sweep.to_str().unwrap(),
         "--out",
         out_dir.to_str().unwrap(),
         "--emit",
         "slurm",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let out = raceway(&args);
     assert!(
         out.status.success(),
         "{}: {}",
