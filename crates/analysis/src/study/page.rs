@@ -143,33 +143,17 @@ fn replicate_section(axes: &[Axis], cases: &[Case]) -> String {
         "Efficiency η: mean ± std",
         "Depth (mm): mean ± std",
     ]);
-    let spread = |s: Option<Spread>, f: &dyn Fn(f64) -> String| {
-        s.map_or_else(
-            || NONE.to_owned(),
-            |s| match s.std {
-                Some(std) => format!("{} ± {}", f(s.mean), f(std)),
-                None => f(s.mean),
-            },
-        )
-    };
     let rows: Vec<Vec<String>> = groups
         .iter()
         .map(|g| {
             let mut cells: Vec<String> = g.values.iter().map(|v| escape(v)).collect();
-            let share = spread(g.long_term_share, &|v| format!("{:.1}%", 100.0 * v));
-            let range = g
-                .long_term_share
-                .filter(|s| s.n > 1)
-                .map_or_else(String::new, |s| {
-                    format!(" ({:.1}–{:.1}%)", 100.0 * s.min, 100.0 * s.max)
-                });
             cells.extend([
                 match g.missing {
                     0 => g.runs.to_string(),
                     m => format!("{} ({m} without a result)", g.runs),
                 },
                 verdict_counts(g),
-                share + &range,
+                share(g.long_term_share),
                 scaled(g.efficiency, 1.0),
                 scaled(g.depth_mean, 1e3),
             ]);
@@ -183,6 +167,24 @@ fn replicate_section(axes: &[Axis], cases: &[Case]) -> String {
          is it over √n.</p>\n{}",
         replicates::SEED_KEY,
         table("replicates", &head, &rows)
+    )
+}
+
+/// The long-term share's mean ± std and range in percent, or its one value.
+fn share(s: Option<Spread>) -> String {
+    let pct = |v: f64| format!("{:.1}%", 100.0 * v);
+    s.map_or_else(
+        || NONE.to_owned(),
+        |s| match s.std {
+            Some(std) => format!(
+                "{} ± {} ({:.1}–{:.1}%)",
+                pct(s.mean),
+                pct(std),
+                100.0 * s.min,
+                100.0 * s.max
+            ),
+            None => pct(s.mean),
+        },
     )
 }
 
