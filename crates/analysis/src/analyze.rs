@@ -1,9 +1,10 @@
 //! The analysis of one run: its window, its signals split at the cutoff, their spectra, the
 //! burden's stoppages, the raceway's size against Nomura's, η, and the verdict.
 
-use crate::burden::{moving_mean, stoppages, Stoppages};
+use crate::burden::{burden_stats, Burden, BurdenMotion};
 use crate::error::AnalysisError;
 use crate::hysteresis::{hysteresis, Hysteresis};
+use crate::roof::RoofFalls;
 use crate::scale::{default_cutoff, fallback_cutoff, Nomura, RunInfo, Tuyere};
 use crate::series::{resample, Series};
 use crate::settling::Thirds;
@@ -57,22 +58,6 @@ pub struct ProbeReading {
     pub long_term: bool,
 }
 
-/// The burden descent over the window.
-#[derive(Debug, Clone, Serialize)]
-pub struct Burden {
-    /// Mean downward velocity of the burden above the roof, m/s.
-    pub mean_descent: f64,
-    pub stoppages: usize,
-    pub stopped_fraction: f64,
-    /// Each stoppage's [start, end], s.
-    pub episodes: Vec<[f64; 2]>,
-    /// The descent below which the burden counts as stopped, m/s; the shortest stoppage, s; the
-    /// smoothing, s.
-    pub threshold: f64,
-    pub min_duration: f64,
-    pub smoothing: f64,
-}
-
 /// The raceway's size over the window.
 #[derive(Debug, Clone, Serialize)]
 pub struct Raceway {
@@ -83,6 +68,9 @@ pub struct Raceway {
     /// The height as a signal: a roof that rises and falls over seconds shows as a long-term
     /// part. Reported, not judged: the verdict weighs the pressure and the burden.
     pub height: SignalStats,
+    /// The roof's falls: fast drops of the height. Reported, and a caveat where a stable
+    /// raceway has them repeatedly; not judged.
+    pub roof_falls: RoofFalls,
     pub volume_mean: f64,
     pub volume_std: f64,
     /// Fraction of samples with an open cavity.
@@ -105,7 +93,7 @@ pub struct Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 8;
+pub const FORMAT: u32 = 9;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -248,7 +236,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         .ok_or_else(|| AnalysisError::input(&series_path, "no `kinetic_energy` column"))?;
     let kinetic = trace(&ke, &frame);
     let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
-    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame);
+    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame, &opts.thresholds);
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
     let BurdenMotion {
@@ -257,7 +245,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         travel,
         judged: burden,
     } = descent.as_ref().map_or_else(BurdenMotion::default, |d| {
-        burden_stats(d, &frame, &opts.thresholds, diameter)
+        burden_stats(d, frame.dt, frame.cutoff, &opts.thresholds, diameter)
     });
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
     let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
@@ -282,6 +270,11 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         .chain(tuyere.as_ref().and_then(Tuyere::supersonic))
         .chain(settling)
         .chain(marginal)
+        .chain(
+            raceway
+                .as_ref()
+                .and_then(|r| r.roof_falls.caveat(verdict, &opts.thresholds)),
+        )
         .chain(probes_disagree(&probes, probe.as_deref()))
         .collect();
     let correlation = pressure
@@ -662,6 +655,7 @@ fn raceway_stats(
     on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
     tuyere: Option<&Tuyere>,
     f: &Frame,
+    th: &Thresholds,
 ) -> Option<Raceway> {
     let depth = on_base("raceway_depth")?;
     let height = on_base("raceway_height")?;
@@ -677,6 +671,14 @@ fn raceway_stats(
         height_mean: hm,
         height_std: hs,
         height: stats(&trace(&height, f), f),
+        roof_falls: RoofFalls::find(
+            &height,
+            f.t0,
+            f.dt,
+            f.cutoff,
+            th,
+            tuyere.map(|t| t.dem_diameter),
+        ),
         volume_mean: vm,
         volume_std: vs,
         open_fraction: open,
@@ -684,71 +686,6 @@ fn raceway_stats(
         depth_over_nomura_drag: nomura.as_ref().map(|n| dm / n.depth_drag),
         nomura,
     })
-}
-
-/// The burden's motion over the window: its mean descent, smoothed descent and travel, and its
-/// stoppages when they can be judged. All `None` without a descent column.
-#[derive(Default)]
-struct BurdenMotion {
-    /// `None` when the descent has no finite sample.
-    mean: Option<f64>,
-    smoothed: Option<Vec<f64>>,
-    /// Particle diameters the mean descent carries the burden over the window.
-    travel: Option<f64>,
-    /// `None` when the burden does not descend, or less than `min_travel` diameters.
-    judged: Option<Burden>,
-}
-
-/// The burden's statistics from its `descent`, with stoppages judged only when the mean descent
-/// carries it at least `min_travel` particle `diameter`s over the window.
-fn burden_stats(
-    descent: &[f64],
-    f: &Frame,
-    th: &Thresholds,
-    diameter: Option<f64>,
-) -> BurdenMotion {
-    let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
-    if finite.is_empty() {
-        return BurdenMotion {
-            mean: None,
-            smoothed: None,
-            travel: None,
-            judged: None,
-        };
-    }
-    let (mean, _) = mean_std(&finite);
-    let period = 1.0 / f.cutoff;
-    let smoothing = th.stop_smoothing * period;
-    let smoothed = moving_mean(descent, ((smoothing / f.dt).round() as usize).max(1));
-    let travel = diameter
-        .filter(|&d| d > 0.0)
-        .map(|d| mean * f.n as f64 * f.dt / d);
-    let judged = (mean > 0.0 && !travel.is_some_and(|t| t < th.min_travel)).then(|| {
-        let min_duration = th.stop_duration * period;
-        let s: Stoppages = stoppages(
-            descent,
-            f.dt,
-            mean,
-            th.stop_fraction,
-            min_duration,
-            smoothing,
-        );
-        Burden {
-            mean_descent: mean,
-            stoppages: s.count,
-            stopped_fraction: s.stopped_fraction,
-            episodes: s.episodes,
-            threshold: s.threshold,
-            min_duration,
-            smoothing,
-        }
-    });
-    BurdenMotion {
-        mean: Some(mean),
-        smoothed: Some(smoothed),
-        travel,
-        judged,
-    }
 }
 
 /// Writes `value` as pretty JSON to `path` through a temporary file, so that a failed write

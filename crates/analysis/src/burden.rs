@@ -7,6 +7,8 @@
 //! two runs apart by less than the smoothing's width are one episode. A `NaN` sample (no
 //! particle above the roof) ends no episode and starts none.
 
+use crate::signal::mean_std;
+use crate::verdict::Thresholds;
 use serde::Serialize;
 
 /// The stoppages found in a window.
@@ -93,6 +95,81 @@ pub fn stoppages(
         stopped_fraction: stopped / (smooth.len() as f64 * dt),
         episodes,
         threshold,
+    }
+}
+
+/// The burden descent over the window.
+#[derive(Debug, Clone, Serialize)]
+pub struct Burden {
+    /// Mean downward velocity of the burden above the roof, m/s.
+    pub mean_descent: f64,
+    pub stoppages: usize,
+    pub stopped_fraction: f64,
+    /// Each stoppage's [start, end], s.
+    pub episodes: Vec<[f64; 2]>,
+    /// The descent below which the burden counts as stopped, m/s; the shortest stoppage, s; the
+    /// smoothing, s.
+    pub threshold: f64,
+    pub min_duration: f64,
+    pub smoothing: f64,
+}
+
+/// The burden's motion over the window: its mean descent, smoothed descent and travel, and its
+/// stoppages when they can be judged. All `None` without a descent column.
+#[derive(Default)]
+pub struct BurdenMotion {
+    /// `None` when the descent has no finite sample.
+    pub mean: Option<f64>,
+    pub smoothed: Option<Vec<f64>>,
+    /// Particle diameters the mean descent carries the burden over the window.
+    pub travel: Option<f64>,
+    /// `None` when the burden does not descend, or less than `min_travel` diameters.
+    pub judged: Option<Burden>,
+}
+
+/// The burden's statistics from its `descent`, with stoppages judged only when the mean descent
+/// carries it at least `min_travel` particle `diameter`s over the window.
+pub fn burden_stats(
+    descent: &[f64],
+    dt: f64,
+    cutoff: f64,
+    th: &Thresholds,
+    diameter: Option<f64>,
+) -> BurdenMotion {
+    let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
+        return BurdenMotion {
+            mean: None,
+            smoothed: None,
+            travel: None,
+            judged: None,
+        };
+    }
+    let (mean, _) = mean_std(&finite);
+    let period = 1.0 / cutoff;
+    let smoothing = th.stop_smoothing * period;
+    let smoothed = moving_mean(descent, ((smoothing / dt).round() as usize).max(1));
+    let travel = diameter
+        .filter(|&d| d > 0.0)
+        .map(|d| mean * descent.len() as f64 * dt / d);
+    let judged = (mean > 0.0 && !travel.is_some_and(|t| t < th.min_travel)).then(|| {
+        let min_duration = th.stop_duration * period;
+        let s: Stoppages = stoppages(descent, dt, mean, th.stop_fraction, min_duration, smoothing);
+        Burden {
+            mean_descent: mean,
+            stoppages: s.count,
+            stopped_fraction: s.stopped_fraction,
+            episodes: s.episodes,
+            threshold: s.threshold,
+            min_duration,
+            smoothing,
+        }
+    });
+    BurdenMotion {
+        mean: Some(mean),
+        smoothed: Some(smoothed),
+        travel,
+        judged,
     }
 }
 

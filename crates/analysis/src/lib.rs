@@ -13,6 +13,7 @@ pub mod outputs;
 pub mod particles;
 pub mod plots;
 pub mod report;
+pub mod roof;
 pub mod scale;
 pub mod series;
 mod settling;

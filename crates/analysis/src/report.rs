@@ -6,6 +6,7 @@ pub(crate) mod html;
 use crate::analyze::{write_atomic, Analysis, SignalStats};
 use crate::error::AnalysisError;
 use crate::plots::Figure;
+use crate::roof::RoofFalls;
 use crate::verdict::Thresholds;
 use html::{escape, num, opt, pairs, pct, pm, table, NONE};
 use std::fmt::Write as _;
@@ -276,6 +277,7 @@ fn raceway(a: &Analysis) -> String {
                 |[lag, v]| format!("{}, {}", num(lag), num(v)),
             ),
         ),
+        ("Roof falls", falls(&r.roof_falls)),
         ("Volume (cm³)", pm(r.volume_mean, r.volume_std, 1e6)),
         ("Open in", pct(Some(r.open_fraction))),
         (
@@ -293,6 +295,26 @@ fn raceway(a: &Analysis) -> String {
         ),
     ];
     format!("<div>\n<h3>Raceway</h3>\n{}</div>\n", pairs(&rows))
+}
+
+/// The roof's falls: how many, how often, and each one's time and heights.
+fn falls(r: &RoofFalls) -> String {
+    let each = (r.falls.iter())
+        .map(|f| {
+            format!(
+                "{} s ({}→{} mm)",
+                num(f.at),
+                num(1e3 * f.from),
+                num(1e3 * f.to)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    match (r.count, r.mean_interval) {
+        (0, _) => "none".to_owned(),
+        (_, Some(p)) => format!("{}, every {} s: {each}", r.count, num(p)),
+        (_, None) => format!("1: {each}"),
+    }
 }
 
 /// The holds of a scheduled blast, where the run has them: each held blast's settled depth on

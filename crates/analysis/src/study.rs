@@ -43,6 +43,8 @@ pub struct CaseResult {
     /// The standard deviation of the raceway height's long-term part, m: how far the roof
     /// rises and falls over seconds.
     pub height_long_term_std: Option<f64>,
+    /// How many times the roof fell in the window; `null` without the raceway columns.
+    pub roof_falls: Option<usize>,
     /// Particle diameters the burden's mean descent carried it over the window; below
     /// `min_travel` its stoppages are not judged.
     pub burden_travel: Option<f64>,
@@ -63,6 +65,7 @@ impl CaseResult {
             stoppages: a.burden.as_ref().map(|b| b.stoppages),
             stopped_fraction: a.burden.as_ref().map(|b| b.stopped_fraction),
             height_long_term_std: a.raceway.as_ref().map(|r| r.height.long_term_std),
+            roof_falls: a.raceway.as_ref().map(|r| r.roof_falls.count),
             burden_travel: a.burden_travel,
         }
     }
@@ -83,7 +86,7 @@ pub struct Case {
 }
 
 /// The columns of `sweep.csv` after `case` and the axis keys.
-pub const RESULT_COLUMNS: [&str; 12] = [
+pub const RESULT_COLUMNS: [&str; 13] = [
     "status",
     "verdict",
     "long_term_share",
@@ -96,6 +99,7 @@ pub const RESULT_COLUMNS: [&str; 12] = [
     "stoppages",
     "stopped_fraction",
     "height_long_term_std",
+    "roof_falls",
 ];
 
 /// The text of `sweep.csv`: `case`, one column per axis key, then [`RESULT_COLUMNS`]; empty
@@ -120,7 +124,7 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
         let r = c.result.as_ref();
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.status,
             r.map_or(String::new(), |r| r.verdict.to_string()),
             num(r.and_then(|r| r.long_term_share)),
@@ -134,6 +138,8 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
                 .map_or(String::new(), |n| n.to_string()),
             num(r.and_then(|r| r.stopped_fraction)),
             num(r.and_then(|r| r.height_long_term_std)),
+            r.and_then(|r| r.roof_falls)
+                .map_or(String::new(), |n| n.to_string()),
         );
     }
     out
@@ -181,6 +187,7 @@ mod tests {
             stoppages: Some(2),
             stopped_fraction: Some(0.25),
             height_long_term_std: Some(0.004),
+            roof_falls: Some(3),
             burden_travel: Some(3.0),
         }
     }
@@ -286,6 +293,7 @@ mod tests {
                     stoppages: None,
                     stopped_fraction: None,
                     height_long_term_std: Some(0.0035),
+                    roof_falls: Some(4),
                     burden_travel: None,
                 }),
                 error: None,
@@ -304,12 +312,12 @@ mod tests {
             lines[0],
             "case,gas.inlet.0.diameter,status,verdict,long_term_share,\
              pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power,\
-             depth_change,stoppages,stopped_fraction,height_long_term_std"
+             depth_change,stoppages,stopped_fraction,height_long_term_std,roof_falls"
         );
         assert_eq!(
             lines[1],
-            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035"
+            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035,4"
         );
-        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,,,,");
+        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,,,,,");
     }
 }

@@ -46,6 +46,17 @@ pub struct Thresholds {
     /// turn it. Between beds filled from different seeds the quick slot's shares scattered by
     /// a sample std of 0.05, so the default is two of those.
     pub share_margin: f64,
+    /// Not part of the verdict: the roof falls where the raceway's height drops by at least
+    /// this fraction of its peak ...
+    pub fall_fraction: f64,
+    /// ... and by at least this many particle diameters ...
+    pub fall_drop: f64,
+    /// ... within this many cutoff periods: faster than the long-term swing the cutoff
+    /// separates.
+    pub fall_within: f64,
+    /// Not part of the verdict: a caveat says the roof falls repeatedly, where a raceway read
+    /// stable has at least this many falls in the window.
+    pub min_falls: f64,
 }
 
 impl Default for Thresholds {
@@ -63,6 +74,10 @@ impl Default for Thresholds {
             min_travel: 1.0,
             settle_change: 0.1,
             share_margin: 0.1,
+            fall_fraction: 0.3,
+            fall_drop: 2.0,
+            fall_within: 1.0,
+            min_falls: 2.0,
         }
     }
 }
@@ -75,7 +90,7 @@ impl Thresholds {
     }
 
     /// The names, as `--threshold` takes them, in table order.
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 16] = [
         "open_fraction",
         "min_depth",
         "long_term_share",
@@ -88,6 +103,10 @@ impl Thresholds {
         "min_travel",
         "settle_change",
         "share_margin",
+        "fall_fraction",
+        "fall_drop",
+        "fall_within",
+        "min_falls",
     ];
 
     fn slot(&mut self, name: &str) -> Option<&mut f64> {
@@ -104,6 +123,10 @@ impl Thresholds {
             "min_travel" => &mut self.min_travel,
             "settle_change" => &mut self.settle_change,
             "share_margin" => &mut self.share_margin,
+            "fall_fraction" => &mut self.fall_fraction,
+            "fall_drop" => &mut self.fall_drop,
+            "fall_within" => &mut self.fall_within,
+            "min_falls" => &mut self.min_falls,
             _ => return None,
         })
     }

@@ -118,11 +118,16 @@ fn print_summary(a: &Analysis) {
         line(
             "raceway",
             format!(
-                "depth {:.1} ± {:.1} mm{nomura}, height {:.1} mm, open {:.0}% of the time",
+                "depth {:.1} ± {:.1} mm{nomura}, height {:.1} mm, open {:.0}% of the time, \
+                 {}",
                 1e3 * r.depth_mean,
                 1e3 * r.depth_std,
                 1e3 * r.height_mean,
-                100.0 * r.open_fraction
+                100.0 * r.open_fraction,
+                match r.roof_falls.count {
+                    1 => "1 roof fall".to_owned(),
+                    n => format!("{n} roof falls"),
+                }
             ),
         );
     }

@@ -322,6 +322,9 @@ fn a_cycling_roof_is_measured_and_not_judged() {
     assert!((swing - 0.01 / 2f64.sqrt()).abs() < 0.01 * 0.00707, "{h}");
     let share = h["long_term_share"].as_f64().unwrap();
     assert!(share > 0.99, "{h}");
+    // Its steepest drop in a cutoff period, 20·sin(π·2·0.114) = 13 mm, is under the floor of
+    // 30% of its 60 mm top: a swing, not a fall.
+    assert_eq!(a["raceway"]["roof_falls"]["count"].as_u64(), Some(0));
     // The autocorrelation is the biased estimate, (1 − τ/2 s)·cos 4πτ for this swing, whose
     // first peak lies a little before the period (0.496 s), at about 0.75.
     let lag = h["autocorrelation_peak"][0].as_f64().unwrap();
@@ -353,6 +356,47 @@ fn a_cycling_roof_is_measured_and_not_judged() {
     );
     let share = h["long_term_share"].as_f64().unwrap();
     assert!((share - 0.862).abs() < 0.005, "{h}");
+}
+
+/// A sawtooth roof: the height climbs from 50 mm by 0.25 mm a row and drops back every 0.4 s
+/// (rows 1200, 1600, ..., 2800 in the window 1–3 s). The floors are 30% of the peak (44.9 mm)
+/// and two 6 mm particles, within one cutoff period, 0.114 s. Five falls, each from 149.75 mm
+/// at the row before the drop to 50 mm, 0.4 s apart; the raceway reads stable on its pressure,
+/// so a caveat says its roof falls repeatedly, unless `min_falls` asks for more than five.
+#[test]
+fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
+    let dir = scratch("analyze-roof-falls");
+    synthetic_run(&dir, 20.0, 150.0, &[]);
+    rewrite_height(&dir, |t, _| {
+        let row = (t * 1e3).round() as i64;
+        0.05 + 0.1 * (row % 400) as f64 / 400.0
+    });
+    assert_verdict(&dir, &[], "stable");
+    let a = analysis(&dir);
+    let falls = &a["raceway"]["roof_falls"];
+    assert_eq!(falls["count"].as_u64(), Some(5), "{falls}");
+    for (k, f) in falls["falls"].as_array().unwrap().iter().enumerate() {
+        let at = f["at"].as_f64().unwrap();
+        assert!((at - (1.199 + 0.4 * k as f64)).abs() < 1e-6, "{falls}");
+        assert!(
+            (f["from"].as_f64().unwrap() - 0.14975).abs() < 1e-9,
+            "{falls}"
+        );
+        assert!((f["to"].as_f64().unwrap() - 0.05).abs() < 1e-9, "{falls}");
+    }
+    let interval = falls["mean_interval"].as_f64().unwrap();
+    assert!((interval - 0.4).abs() < 1e-6, "{falls}");
+    assert!((falls["min_drop"].as_f64().unwrap() - 0.012).abs() < 1e-12);
+    let caveats = a["caveats"].to_string();
+    assert!(
+        caveats.contains("the roof falls repeatedly: 5 times"),
+        "{caveats}"
+    );
+    let report = fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.contains("Roof falls</td><td>5, every"), "{report}");
+    assert_verdict(&dir, &["--threshold", "min_falls=6"], "stable");
+    let caveats = analysis(&dir)["caveats"].to_string();
+    assert!(!caveats.contains("roof falls"), "{caveats}");
 }
 
 /// Without a summary the quantities that need the scenario are null and the window is the

@@ -228,6 +228,16 @@ pub(super) fn raceway(
         descent,
         threshold: a.burden.as_ref().map(|b| 1e3 * b.threshold),
         stoppages: &t.stoppages,
+        falls: a.raceway.as_ref().map_or_else(Vec::new, |r| {
+            (r.roof_falls.falls.iter())
+                .map(|f| (f.at, 1e3 * f.from))
+                .collect()
+        }),
+    };
+    let falls = match picture.falls.len() {
+        0 => "no fall of the roof".to_owned(),
+        1 => "its one roof fall marked at its peak".to_owned(),
+        n => format!("its {n} roof falls marked at their peaks"),
     };
     let stops = match (&a.burden, t.stoppages.len()) {
         (None, _) => "no stoppages judged (the burden does not descend on average)".to_owned(),
@@ -237,12 +247,14 @@ pub(super) fn raceway(
     };
     let caption = if picture.descent.is_some() {
         format!(
-            "Raceway depth and height (top) and the burden's descent above the roof, raw \
-             (thin) and smoothed (thick) (bottom), with {stops}."
+            "Raceway depth and height (top), with {falls}, and the burden's descent above the \
+             roof, raw (thin) and smoothed (thick) (bottom), with {stops}."
         )
     } else {
-        "Raceway depth and height over the analysis window (the series has no burden descent)."
-            .to_owned()
+        format!(
+            "Raceway depth and height over the analysis window, with {falls} (the series has \
+             no burden descent)."
+        )
     };
     render(dir, "raceway", caption, &picture).map(Some)
 }
@@ -257,6 +269,8 @@ struct RacewayPicture<'a> {
     /// The descent below which the burden counts as stopped, mm/s.
     threshold: Option<f64>,
     stoppages: &'a [[f64; 2]],
+    /// The roof's falls: time, s, and the height at the peak, mm.
+    falls: Vec<(f64, f64)>,
 }
 
 impl Picture for RacewayPicture<'_> {
@@ -362,6 +376,15 @@ impl RacewayPicture<'_> {
             (&self.height, HEIGHT.stroke_width(2), "height".to_owned()),
         ];
         lines(&mut sink, self.time, &layers)?;
+        if !self.falls.is_empty() {
+            let style = BLACK.filled();
+            chart
+                .draw_series(
+                    (self.falls.iter()).map(|&(t, h)| TriangleMarker::new((t, h), 7, style)),
+                )?
+                .label("roof fall")
+                .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 7, style));
+        }
         legend(&mut chart)
     }
 

@@ -82,6 +82,7 @@ fn case_table(axes: &[Axis], cases: &[Case]) -> String {
         "Stoppages",
         "Stopped",
         "Roof's long-term swing (mm)",
+        "Roof falls",
         "Note",
     ]);
     let rows: Vec<Vec<String>> = cases.iter().map(|c| row(axes, c)).collect();
@@ -118,6 +119,8 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
             .map_or_else(|| NONE.to_owned(), |n| n.to_string()),
         pct(r.and_then(|r| r.stopped_fraction)),
         opt(r.and_then(|r| r.height_long_term_std), 1e3),
+        r.and_then(|r| r.roof_falls)
+            .map_or_else(|| NONE.to_owned(), |n| n.to_string()),
     ]);
     let note = c.error.as_deref().map_or_else(String::new, |e| {
         format!("<span class=\"note\">{}</span>", escape(e))

@@ -183,6 +183,7 @@ mod tests {
                 stoppages: None,
                 stopped_fraction: None,
                 height_long_term_std: None,
+                roof_falls: None,
                 burden_travel: None,
             }),
             error: None,

@@ -1,0 +1,253 @@
+//! Falls of the raceway's roof: the paper's "expansion of the cavity followed by burden slip
+//! near the side wall above the gas inlet", and its 12 mm raceway "slugging from the raceway
+//! roof", as events in the `raceway_height` series.
+//!
+//! The detected cavity is the void face-connected to the mouth, so its height drops at once
+//! when the roof gives way or a void pinches off it and the particles between close the
+//! connection. A roof that only wanders up and down, or sinks slowly as the bed fills the
+//! cavity, does neither fast. A fall is therefore a drop of the height from a peak, by at least
+//! `fraction` of the peak and at least `min_drop`, within `within` seconds of it: the peak is
+//! the highest sample over `within` before the first sample that lies that far below it, and
+//! the trough the lowest within `within` of the peak. The next fall's peak comes after the
+//! trough, so that one drop counts once. And the fall must hold: over `within` after the trough the height stays
+//! below the peak less half the drop the floors ask. A neck of the cavity that a few particles
+//! close for a moment cuts the detected height for a few rows and lets it back; that flicker is
+//! not a fall.
+
+use crate::verdict::{Thresholds, Verdict};
+use serde::Serialize;
+
+/// One fall: when its peak was, and the heights at the peak and at the trough after it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fall {
+    /// Time of the peak, s from the window's start.
+    pub at: f64,
+    /// m.
+    pub from: f64,
+    pub to: f64,
+}
+
+/// The roof's falls over a window, and the floors they were found with.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoofFalls {
+    pub count: usize,
+    /// Each fall, its `at` in the run's time, s.
+    pub falls: Vec<Fall>,
+    /// s; `null` with fewer than two falls.
+    pub mean_interval: Option<f64>,
+    /// The floors: a fraction of the peak, m, and the time the drop must take at most, s.
+    pub fraction: f64,
+    pub min_drop: f64,
+    pub within: f64,
+}
+
+impl RoofFalls {
+    /// The falls in a window's `height` starting at `t0` and sampled every `dt`, by the
+    /// thresholds (`fall_drop` in particle `diameter`s, none without one; `fall_within` in
+    /// periods of the `cutoff`).
+    pub fn find(
+        height: &[f64],
+        t0: f64,
+        dt: f64,
+        cutoff: f64,
+        th: &Thresholds,
+        diameter: Option<f64>,
+    ) -> RoofFalls {
+        let min_drop = th.fall_drop * diameter.unwrap_or(0.0);
+        let within = th.fall_within / cutoff;
+        let mut found = falls(height, dt, th.fall_fraction, min_drop, within);
+        found.iter_mut().for_each(|f| f.at += t0);
+        RoofFalls {
+            count: found.len(),
+            mean_interval: mean_interval(&found),
+            falls: found,
+            fraction: th.fall_fraction,
+            min_drop,
+            within,
+        }
+    }
+
+    /// A caveat where a raceway read stable has its roof fall at least `min_falls` times: the
+    /// paper's cycle of expansion and slip, which the verdict does not weigh.
+    pub fn caveat(&self, verdict: Verdict, th: &Thresholds) -> Option<String> {
+        let repeated = verdict == Verdict::Stable && self.count as f64 >= th.min_falls;
+        repeated.then(|| {
+            let every = self
+                .mean_interval
+                .map_or_else(String::new, |p| format!(", every {p:.2} s on average"));
+            format!(
+                "the roof falls repeatedly: {} times in the window{every} (min_falls {}), each a \
+                 drop of the raceway's height by at least {:.0}% of its peak and {:.1} mm within \
+                 {:.3} s (fall_fraction, fall_drop, fall_within): the cavity gives way, or a void \
+                 pinches off its roof, as in the paper's cycle of expansion and slip above the \
+                 inlet; the verdict reads the pressure and the burden and does not weigh it",
+                self.count,
+                th.min_falls,
+                100.0 * self.fraction,
+                1e3 * self.min_drop,
+                self.within
+            )
+        })
+    }
+}
+
+/// The falls in `height` (m) sampled every `dt` s. `NaN` samples are neither peaks nor
+/// troughs.
+pub fn falls(height: &[f64], dt: f64, fraction: f64, min_drop: f64, within: f64) -> Vec<Fall> {
+    let span = ((within / dt).round() as usize).max(1);
+    let n = height.len();
+    let finite = |r: std::ops::Range<usize>| r.filter(|&k| height[k].is_finite());
+    let mut out = Vec::new();
+    // Samples before `start` belong to an earlier fall, and start none.
+    let mut start = 0;
+    let mut j = 0;
+    while j < n {
+        // The peak: the highest sample over `within` before this one (the last of equals, so
+        // that a plateau falls from its end).
+        let peak = finite(j.saturating_sub(span).max(start)..j).reduce(|best, k| {
+            if height[k] >= height[best] {
+                k
+            } else {
+                best
+            }
+        });
+        let fall = peak.and_then(|p| {
+            let top = height[p];
+            let floor = (fraction * top).max(min_drop);
+            if !(top > 0.0 && top - height[j] >= floor) {
+                return None;
+            }
+            let trough = finite(j..(p + span + 1).min(n)).reduce(|low, k| {
+                if height[k] < height[low] {
+                    k
+                } else {
+                    low
+                }
+            })?;
+            let after = trough + 1..(trough + span + 1).min(n);
+            // A NaN row neither breaks the hold nor makes it.
+            let holds = after
+                .into_iter()
+                .all(|k| height[k].is_nan() || height[k] < top - 0.5 * floor);
+            holds.then_some((p, trough))
+        });
+        match fall {
+            Some((p, trough)) => {
+                out.push(Fall {
+                    at: p as f64 * dt,
+                    from: height[p],
+                    to: height[trough],
+                });
+                start = trough + 1;
+                j = start;
+            }
+            None => j += 1,
+        }
+    }
+    out
+}
+
+/// The mean time between successive falls, s; `None` with fewer than two.
+pub fn mean_interval(falls: &[Fall]) -> Option<f64> {
+    (falls.len() >= 2).then(|| (falls[falls.len() - 1].at - falls[0].at) / (falls.len() - 1) as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1e-3;
+
+    /// A sawtooth: the roof climbs from 50 to 150 mm over 0.5 s and drops back in one sample,
+    /// four times over 2.2 s, with ±2 mm of alternating noise. The four falls are found at the
+    /// teeth's highest samples, 0.498 + 0.5k s (the noise lifts the even ones), each from
+    /// 151.6 to 48.2 mm, 0.5 s apart; the noise and the climbs add none.
+    #[test]
+    fn a_sawtooth_roof_falls_at_each_tooth() {
+        let h: Vec<f64> = (0..2200)
+            .map(|i| {
+                let phase = (i % 500) as f64 / 500.0;
+                let noise = if i % 2 == 0 { 2e-3 } else { -2e-3 };
+                0.05 + 0.1 * phase + noise
+            })
+            .collect();
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 4, "{f:?}");
+        for (k, fall) in f.iter().enumerate() {
+            assert!((fall.at - (0.498 + 0.5 * k as f64)).abs() < 1e-9, "{f:?}");
+            assert!((fall.from - 0.1516).abs() < 1e-9, "{f:?}");
+            assert!((fall.to - 0.0482).abs() < 1e-9, "{f:?}");
+        }
+        assert!((mean_interval(&f).unwrap() - 0.5).abs() < 1e-9);
+    }
+
+    /// A steady roof of 50 mm with ±3 mm of noise (12% peak to peak), and a roof that sinks from
+    /// 150 to 50 mm over 1 s (10 mm in each 0.1 s): neither falls.
+    #[test]
+    fn a_noisy_or_sinking_roof_does_not_fall() {
+        let noisy: Vec<f64> = (0..2000)
+            .map(|i| 0.05 + 3e-3 * ((i * 7919 % 13) as f64 / 6.0 - 1.0))
+            .collect();
+        assert!(falls(&noisy, DT, 0.3, 0.012, 0.1).is_empty());
+        let sinking: Vec<f64> = (0..1000).map(|i| 0.15 - 1e-4 * i as f64).collect();
+        assert!(falls(&sinking, DT, 0.3, 0.012, 0.1).is_empty());
+    }
+
+    /// Both floors hold: a drop from 10 to 4 mm is 60% but under 12 mm; a drop from 200 to
+    /// 150 mm is 50 mm but 25%. Neither is a fall; the same drops past both floors are.
+    #[test]
+    fn a_fall_clears_both_floors() {
+        let step = |from: f64, to: f64| -> Vec<f64> {
+            (0..400).map(|i| if i < 200 { from } else { to }).collect()
+        };
+        assert!(falls(&step(0.010, 0.004), DT, 0.3, 0.012, 0.1).is_empty());
+        assert!(falls(&step(0.200, 0.150), DT, 0.3, 0.012, 0.1).is_empty());
+        let f = falls(&step(0.200, 0.100), DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 1);
+        // At the plateau's last sample, not at the first that sees the drop 0.1 s ahead.
+        assert!((f[0].at - 0.199).abs() < 1e-9, "{f:?}");
+        assert_eq!((f[0].from, f[0].to), (0.200, 0.100));
+    }
+
+    /// A roof that sags from 222 mm at 0.150 s by 0.17 mm a row and then drops to 115 mm at
+    /// 0.280 s: its peak is the highest sample within 0.1 s before the drop, 0.180 s at 216.9 mm
+    /// (a peak that had to top everything since 0.150 s would be missed).
+    #[test]
+    fn a_sagging_roof_falls_from_its_height_before_the_drop() {
+        let h: Vec<f64> = (0..500)
+            .map(|i| match i {
+                0..150 => 0.222,
+                150..280 => 0.222 - 1.7e-4 * (i - 150) as f64,
+                _ => 0.115,
+            })
+            .collect();
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!((f[0].at - 0.180).abs() < 1e-9, "{f:?}");
+        assert!((f[0].from - 0.2169).abs() < 1e-9, "{f:?}");
+        assert_eq!(f[0].to, 0.115);
+    }
+
+    /// A roof at 100 mm that dips to 60 mm for 10 ms and climbs back to 110 mm flickered: the
+    /// floors ask a drop of 30 mm, so the fall holds only below 85 mm. Then the same roof falls
+    /// to 60 mm and climbs back to 84 mm within 0.1 s: that fall holds. A gap of NaN rows
+    /// before it neither hides it nor adds one; a cavity that closes (height 0) fell.
+    #[test]
+    fn flickers_gaps_and_closures() {
+        let mut h = vec![0.1; 600];
+        h[150..160].iter_mut().for_each(|v| *v = 0.06);
+        h[160..200].iter_mut().for_each(|v| *v = 0.11);
+        h[200..400].iter_mut().for_each(|v| *v = 0.1);
+        h[400..450].iter_mut().for_each(|v| *v = 0.06);
+        h[450..].iter_mut().for_each(|v| *v = 0.084);
+        h[320..330].iter_mut().for_each(|v| *v = f64::NAN);
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!((f[0].at - 0.399).abs() < 1e-9, "{f:?}");
+        assert_eq!((f[0].from, f[0].to), (0.1, 0.06));
+        let mut closed = vec![0.08; 300];
+        closed[200..].iter_mut().for_each(|v| *v = 0.0);
+        assert_eq!(falls(&closed, DT, 0.3, 0.012, 0.1).len(), 1);
+        assert!(mean_interval(&f).is_none());
+    }
+}
