@@ -353,8 +353,8 @@ struct RegimeMap {
 /// What the verdict weighed, to write under a case's marker, a line each: the pressure's
 /// long-term share, and the share of the window the burden stood stopped, or where its stoppages
 /// were not judged whether it stood still or rose (by less or more than a particle diameter over
-/// the window). The colour shows only the first, and a furnace's verdict often rests on the
-/// second.
+/// the window); then how often the roof fell, which the verdict does not weigh. The colour
+/// shows only the first, and a furnace's verdict often rests on the second.
 fn evidence(c: &Case) -> Vec<String> {
     let Some(r) = &c.result else {
         return Vec::new();
@@ -367,7 +367,11 @@ fn evidence(c: &Case) -> Vec<String> {
         (None, Some(t)) => Some(format!("burden moved {t:.1} d")),
         (None, None) => None,
     };
-    share.into_iter().chain(burden).collect()
+    let falls = r
+        .roof_falls
+        .filter(|&n| n > 0)
+        .map(|n| format!("roof fell {n}×"));
+    share.into_iter().chain(burden).chain(falls).collect()
 }
 
 fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, AnalysisError> {
@@ -413,7 +417,8 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
         "Regime map: each case at its {}, shaped by its verdict and coloured by its pressure's \
          long-term share (grey without a probe or a result), with that share written under it and \
          the share of the window the burden stood stopped (or, where the burden moved too little \
-         for its stoppages to be judged, whether it stood still or rose){}.",
+         for its stoppages to be judged, whether it stood still or rose), and how often the roof \
+         fell, which the verdict does not weigh{}.",
         if y.is_some() { "values of the first two axes" } else { "value of the axis" },
         note.as_ref().map_or_else(String::new, |n| format!("; {n}"))
     );
@@ -682,10 +687,17 @@ mod tests {
     #[test]
     fn markers_name_the_verdicts_evidence() {
         let (_, mut cases) = super::super::tests::sample();
-        // The sample's results: share 0.3 and stopped 25%; none without a probe; none failed.
-        assert_eq!(evidence(&cases[1]), ["share 0.30", "stopped 25%"]);
-        assert_eq!(evidence(&cases[0]), ["stopped 25%"]);
+        // The sample's results: share 0.3, stopped 25% and three roof falls; no share without
+        // a probe; nothing for a failed case; no line for a roof that did not fall.
+        assert_eq!(
+            evidence(&cases[1]),
+            ["share 0.30", "stopped 25%", "roof fell 3×"]
+        );
+        assert_eq!(evidence(&cases[0]), ["stopped 25%", "roof fell 3×"]);
         assert!(evidence(&cases[5]).is_empty());
+        for r in cases.iter_mut().filter_map(|c| c.result.as_mut()) {
+            r.roof_falls = Some(0);
+        }
         let mut travel = |t: Option<f64>| {
             let r = cases[2].result.as_mut().unwrap();
             (r.stopped_fraction, r.burden_travel) = (None, t);
