@@ -40,6 +40,7 @@ pub fn write_run(path: &Path, a: &Analysis, figures: &[Figure]) -> Result<(), An
         burden(a),
         energy(a)
     );
+    body.push_str(&roof_falls(a));
     body.push_str(&schedule(a));
     let _ = write!(
         body,
@@ -297,24 +298,49 @@ fn raceway(a: &Analysis) -> String {
     format!("<div>\n<h3>Raceway</h3>\n{}</div>\n", pairs(&rows))
 }
 
-/// The roof's falls: how many, how often, and each one's time and heights.
+/// How many times the roof fell, and how often, for the raceway's table.
 fn falls(r: &RoofFalls) -> String {
-    let each = (r.falls.iter())
-        .map(|f| {
-            format!(
-                "{} s ({}→{} mm)",
-                num(f.at),
-                num(1e3 * f.from),
-                num(1e3 * f.to)
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
     match (r.count, r.mean_interval) {
         (0, _) => "none".to_owned(),
-        (_, Some(p)) => format!("{}, every {} s: {each}", r.count, num(p)),
-        (_, None) => format!("1: {each}"),
+        (n, Some(p)) => format!("{n}, every {} s", num(p)),
+        (n, None) => n.to_string(),
     }
+}
+
+/// Each fall of the roof, where there are any: when, from what height to what.
+fn roof_falls(a: &Analysis) -> String {
+    let Some(r) = a
+        .raceway
+        .as_ref()
+        .map(|r| &r.roof_falls)
+        .filter(|r| r.count > 0)
+    else {
+        return String::new();
+    };
+    let rows: Vec<Vec<String>> = (r.falls.iter())
+        .map(|f| {
+            vec![
+                num(f.at),
+                num(1e3 * f.from),
+                num(1e3 * f.to),
+                format!("{:.0}%", 100.0 * (f.from - f.to) / f.from),
+            ]
+        })
+        .collect();
+    format!(
+        "<h2>Roof falls</h2>\n<p>Drops of the raceway's height by at least {:.0}% of its peak and \
+         {} mm within {} s that hold as long after (<code>fall_fraction</code>, \
+         <code>fall_drop</code>, <code>fall_within</code>): the cavity giving way, or a void \
+         pinching off its roof. The verdict does not weigh them.</p>\n{}",
+        100.0 * r.fraction,
+        num(1e3 * r.min_drop),
+        num(r.within),
+        table(
+            "stats",
+            &["Peak at (s)", "Peak (mm)", "Trough (mm)", "Drop"],
+            &rows
+        )
+    )
 }
 
 /// The holds of a scheduled blast, where the run has them: each held blast's settled depth on
