@@ -91,9 +91,16 @@ pub struct Energy {
     pub dissipated_energy: f64,
 }
 
+impl Energy {
+    /// η = E_loss/E_b^in (eq. 17); `None` without a blast.
+    fn efficiency(&self) -> Option<f64> {
+        (self.blast_energy > 0.0).then(|| self.dissipated_energy / self.blast_energy)
+    }
+}
+
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 9;
+pub const FORMAT: u32 = 10;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -221,13 +228,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
             .map(|c| resample(series.time(), c, frame.t0, frame.dt, frame.n))
     };
     let probe = pick_probe(&series, &series_path, opts)?;
-    let judged = (series.probes().into_iter().map(|p| format!("pressure_{p}")))
-        .chain(["kinetic_energy".to_owned()]);
-    for name in judged {
-        if let Some(c) = on_base(&name) {
-            finite(&c, &name, &frame, &series_path)?;
-        }
-    }
+    check_signals(&series, &on_base, &frame, &series_path)?;
     let pressure = probe
         .as_ref()
         .map(|p| trace(&on_base(&format!("pressure_{p}")).unwrap(), &frame));
@@ -235,45 +236,36 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let ke = on_base("kinetic_energy")
         .ok_or_else(|| AnalysisError::input(&series_path, "no `kinetic_energy` column"))?;
     let kinetic = trace(&ke, &frame);
+    let th = &opts.thresholds;
     let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
-    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame, &opts.thresholds);
+    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame, th);
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
-    let BurdenMotion {
-        mean: mean_descent,
-        smoothed,
-        travel,
-        judged: burden,
-    } = descent.as_ref().map_or_else(BurdenMotion::default, |d| {
-        burden_stats(d, frame.dt, frame.cutoff, &opts.thresholds, diameter)
+    let motion = descent.as_ref().map_or_else(BurdenMotion::default, |d| {
+        burden_stats(d, frame.dt, frame.cutoff, th, diameter)
     });
     let t1 = frame.t0 + (frame.n - 1) as f64 * frame.dt;
     let energy = info.as_ref().and_then(|_| window_energy(&on_base, frame.n));
-    let efficiency = energy
-        .as_ref()
-        .filter(|e| e.blast_energy > 0.0)
-        .map(|e| e.dissipated_energy / e.blast_energy);
+    let efficiency = energy.as_ref().and_then(Energy::efficiency);
     let evidence = evidence(
         raceway.as_ref(),
         tuyere.as_ref(),
         pressure_stats.as_ref(),
-        burden.as_ref(),
-        travel,
+        motion.judged.as_ref(),
+        motion.travel,
     );
-    let (verdict, reasons) = judge(&evidence, &opts.thresholds);
-    let marginal = marginal_share(&evidence, verdict, &opts.thresholds);
-    let probes = probe_readings(&series, &on_base, &frame, &opts.thresholds);
+    let (verdict, reasons) = judge(&evidence, th);
+    let probes = probe_readings(&series, &on_base, &frame, th);
     let depth = on_base("raceway_depth");
     let thirds = depth.as_deref().and_then(Thirds::of);
-    let settling = thirds.and_then(|t| t.caveat(frame.t0, frame.dt, opts.thresholds.settle_change));
     let caveats = (caveats(&on_base).into_iter())
         .chain(tuyere.as_ref().and_then(Tuyere::supersonic))
-        .chain(settling)
-        .chain(marginal)
+        .chain(thirds.and_then(|t| t.caveat(frame.t0, frame.dt, th.settle_change)))
+        .chain(marginal_share(&evidence, verdict, th))
         .chain(
             raceway
                 .as_ref()
-                .and_then(|r| r.roof_falls.caveat(verdict, &opts.thresholds)),
+                .and_then(|r| r.roof_falls.caveat(verdict, th)),
         )
         .chain(probes_disagree(&probes, probe.as_deref()))
         .collect();
@@ -298,9 +290,9 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         probes,
         kinetic_energy: stats(&kinetic, &frame),
         pressure_kinetic_correlation: correlation,
-        burden,
-        burden_mean_descent: mean_descent,
-        burden_travel: travel,
+        burden: motion.judged,
+        burden_mean_descent: motion.mean,
+        burden_travel: motion.travel,
         raceway,
         depth_change: thirds.map(|t| t.change()),
         efficiency,
@@ -318,7 +310,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         depth,
         height: on_base("raceway_height"),
         stoppages: frame.absolute(analysis.burden.as_ref()),
-        descent: descent.zip(smoothed),
+        descent: descent.zip(motion.smoothed),
         blast_path,
     };
     Ok((analysis, traces))
@@ -520,6 +512,24 @@ fn frame(
         cutoff,
         basis,
     })
+}
+
+/// Every pressure probe's signal and the kinetic energy, which the verdict reads, must be
+/// finite throughout the window ([`finite`]).
+fn check_signals(
+    series: &Series,
+    on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
+    frame: &Frame,
+    path: &Path,
+) -> Result<(), AnalysisError> {
+    let judged = (series.probes().into_iter().map(|p| format!("pressure_{p}")))
+        .chain(["kinetic_energy".to_owned()]);
+    for name in judged {
+        if let Some(c) = on_base(&name) {
+            finite(&c, &name, frame, path)?;
+        }
+    }
+    Ok(())
 }
 
 /// A signal the verdict reads must be a number throughout the window: a NaN would otherwise

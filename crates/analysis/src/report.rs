@@ -329,9 +329,10 @@ fn roof_falls(a: &Analysis) -> String {
         .collect();
     format!(
         "<h2>Roof falls</h2>\n<p>Drops of the raceway's height by at least {:.0}% of its peak and \
-         {} mm within {} s that hold as long after (<code>fall_fraction</code>, \
-         <code>fall_drop</code>, <code>fall_within</code>): the cavity giving way, or a void \
-         pinching off its roof. The verdict does not weigh them.</p>\n{}",
+         {} mm within {} s, after which it stays below the peak less half the larger of the two \
+         for as long (<code>fall_fraction</code>, <code>fall_drop</code>, \
+         <code>fall_within</code>): the cavity giving way, or a void pinching off its roof. The \
+         verdict does not weigh them.</p>\n{}",
         100.0 * r.fraction,
         num(1e3 * r.min_drop),
         num(r.within),

@@ -6,13 +6,13 @@
 //! when the roof gives way or a void pinches off it and the particles between close the
 //! connection. A roof that only wanders up and down, or sinks slowly as the bed fills the
 //! cavity, does neither fast. A fall is therefore a drop of the height from a peak, by at least
-//! `fraction` of the peak and at least `min_drop`, within `within` seconds of it: the peak is
-//! the highest sample over `within` before the first sample that lies that far below it, and
-//! the trough the lowest within `within` of the peak. The next fall's peak comes after the
-//! trough, so that one drop counts once. And the fall must hold: over `within` after the trough the height stays
-//! below the peak less half the drop the floors ask. A neck of the cavity that a few particles
-//! close for a moment cuts the detected height for a few rows and lets it back; that flicker is
-//! not a fall.
+//! `fraction` of the peak and at least `min_drop` (the floor), within `within` seconds of it:
+//! the peak is the highest sample over `within` before the first sample that lies a floor below
+//! it, and the trough the lowest within `within` of the peak, followed down while the height
+//! keeps falling, so that a long drop counts once. The next fall's peak comes after the trough.
+//! And the fall must hold: over `within` after the trough the height stays below the peak less
+//! half the floor. A neck of the cavity that a few particles close for a moment cuts the
+//! detected height for a few rows and lets it back; that flicker is not a fall.
 
 use crate::verdict::{Thresholds, Verdict};
 use serde::Serialize;
@@ -20,9 +20,10 @@ use serde::Serialize;
 /// One fall: when its peak was, and the heights at the peak and at the trough after it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Fall {
-    /// Time of the peak, s from the window's start.
+    /// Time of the peak, s: from the first sample in [`falls`], in the run's time in
+    /// [`RoofFalls`].
     pub at: f64,
-    /// m.
+    /// Heights at the peak and at the trough, m.
     pub from: f64,
     pub to: f64,
 }
@@ -92,42 +93,37 @@ impl RoofFalls {
 }
 
 /// The falls in `height` (m) sampled every `dt` s. `NaN` samples are neither peaks nor
-/// troughs.
+/// troughs. A fall whose hold would run past the last sample is not judged.
 pub fn falls(height: &[f64], dt: f64, fraction: f64, min_drop: f64, within: f64) -> Vec<Fall> {
-    let span = ((within / dt).round() as usize).max(1);
     let n = height.len();
+    let span = ((within / dt).round() as usize).clamp(1, n.max(1));
     let finite = |r: std::ops::Range<usize>| r.filter(|&k| height[k].is_finite());
+    // The last of the highest samples (a plateau falls from its end), the first of the lowest.
+    let highest = |r| finite(r).reduce(|a, k| if height[k] >= height[a] { k } else { a });
+    let lowest = |r| finite(r).reduce(|a, k| if height[k] < height[a] { k } else { a });
     let mut out = Vec::new();
     // Samples before `start` belong to an earlier fall, and start none.
     let mut start = 0;
     let mut j = 0;
     while j < n {
-        // The peak: the highest sample over `within` before this one (the last of equals, so
-        // that a plateau falls from its end).
-        let peak = finite(j.saturating_sub(span).max(start)..j).reduce(|best, k| {
-            if height[k] >= height[best] {
-                k
-            } else {
-                best
-            }
-        });
-        let fall = peak.and_then(|p| {
+        let fall = highest(j.saturating_sub(span).max(start)..j).and_then(|p| {
             let top = height[p];
             let floor = (fraction * top).max(min_drop);
             if !(top > 0.0 && top - height[j] >= floor) {
                 return None;
             }
-            let trough = finite(j..(p + span + 1).min(n)).reduce(|low, k| {
-                if height[k] < height[low] {
-                    k
-                } else {
-                    low
-                }
-            })?;
-            let after = trough + 1..(trough + span + 1).min(n);
+            let mut trough = lowest(j..(p + span + 1).min(n))?;
+            // A drop that takes longer than `within` is still one fall: follow it down.
+            while let Some(k) = lowest(trough + 1..(trough + span + 1).min(n))
+                .filter(|&k| height[k] < height[trough])
+            {
+                trough = k;
+            }
+            if trough + span >= n {
+                return None;
+            }
             // A NaN row neither breaks the hold nor makes it.
-            let holds = after
-                .into_iter()
+            let holds = (trough + 1..=trough + span)
                 .all(|k| height[k].is_nan() || height[k] < top - 0.5 * floor);
             holds.then_some((p, trough))
         });
@@ -194,7 +190,7 @@ mod tests {
     }
 
     /// Both floors hold: a drop from 10 to 4 mm is 60% but under 12 mm; a drop from 200 to
-    /// 150 mm is 50 mm but 25%. Neither is a fall; the same drops past both floors are.
+    /// 150 mm is 50 mm but 25%. Neither is a fall; a drop from 200 to 100 mm, past both, is.
     #[test]
     fn a_fall_clears_both_floors() {
         let step = |from: f64, to: f64| -> Vec<f64> {
@@ -228,10 +224,34 @@ mod tests {
         assert_eq!(f[0].to, 0.115);
     }
 
+    /// A roof that comes down from 200 mm to 0 over 150 rows, longer than `within`, fell once,
+    /// from 200 mm at 0.199 s to 0 (not twice, the second from partway down). A drop in the
+    /// last 0.1 s has no rows to hold it and is not judged.
+    #[test]
+    fn a_long_drop_is_one_fall_and_the_last_rows_judge_none() {
+        let h: Vec<f64> = (0..600)
+            .map(|i| match i {
+                0..200 => 0.2,
+                200..350 => 0.2 * (1.0 - (i - 199) as f64 / 150.0),
+                _ => 0.0,
+            })
+            .collect();
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!((f[0].at - 0.199).abs() < 1e-9, "{f:?}");
+        assert_eq!((f[0].from, f[0].to), (0.2, 0.0));
+        let mut late = vec![0.1; 300];
+        late[295..].iter_mut().for_each(|v| *v = 0.06);
+        assert!(falls(&late, DT, 0.3, 0.012, 0.1).is_empty());
+        // A `within` far beyond the series is cut to its length, not overflowed.
+        assert!(falls(&late, DT, 0.3, 0.012, 1e300).is_empty());
+    }
+
     /// A roof at 100 mm that dips to 60 mm for 10 ms and climbs back to 110 mm flickered: the
-    /// floors ask a drop of 30 mm, so the fall holds only below 85 mm. Then the same roof falls
-    /// to 60 mm and climbs back to 84 mm within 0.1 s: that fall holds. A gap of NaN rows
-    /// before it neither hides it nor adds one; a cavity that closes (height 0) fell.
+    /// floor is a drop of 30 mm, so the fall holds only below 85 mm. Then the same roof falls
+    /// to 60 mm and climbs back to 84 mm within 0.1 s: that fall holds. NaN rows where the
+    /// peak's 0.1 s begins and inside the hold neither hide it nor add one; a cavity that
+    /// closes (height 0) fell.
     #[test]
     fn flickers_gaps_and_closures() {
         let mut h = vec![0.1; 600];
@@ -240,12 +260,13 @@ mod tests {
         h[200..400].iter_mut().for_each(|v| *v = 0.1);
         h[400..450].iter_mut().for_each(|v| *v = 0.06);
         h[450..].iter_mut().for_each(|v| *v = 0.084);
-        h[320..330].iter_mut().for_each(|v| *v = f64::NAN);
+        h[300..310].iter_mut().for_each(|v| *v = f64::NAN);
+        h[420] = f64::NAN;
         let f = falls(&h, DT, 0.3, 0.012, 0.1);
         assert_eq!(f.len(), 1, "{f:?}");
         assert!((f[0].at - 0.399).abs() < 1e-9, "{f:?}");
         assert_eq!((f[0].from, f[0].to), (0.1, 0.06));
-        let mut closed = vec![0.08; 300];
+        let mut closed = vec![0.08; 400];
         closed[200..].iter_mut().for_each(|v| *v = 0.0);
         assert_eq!(falls(&closed, DT, 0.3, 0.012, 0.1).len(), 1);
         assert!(mean_interval(&f).is_none());
