@@ -102,7 +102,10 @@ fn tiny_study_runs_shares_its_preparation_and_restarts() {
     let first = first.elapsed();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("preparation shared"), "{stderr}");
+    assert!(
+        stderr.contains("preparation shared: the base runs once"),
+        "{stderr}"
+    );
     assert!(out_dir.join("prep/checkpoint.bin").is_file());
 
     let csv = fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
@@ -185,6 +188,10 @@ fn run_again_touches_nothing(args: &[&str], cases: &[PathBuf], before: Vec<Kept>
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    assert!(
+        stderr.contains("no case of this call starts from it"),
+        "{stderr}"
+    );
     for (c, (summary, modified, log)) in cases.iter().zip(before) {
         assert_eq!(fs::read(c.join("summary.json")).unwrap(), summary);
         let now = fs::metadata(c.join("summary.json"))
@@ -208,6 +215,10 @@ fn a_new_window_or_format_is_analysed_anew(sweep: &Path, args: &[&str], cases: &
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    assert!(
+        stderr.contains("no case of this call starts from it"),
+        "{stderr}"
+    );
     for c in cases {
         let a: serde_json::Value =
             serde_json::from_str(&fs::read_to_string(c.join("analysis.json")).unwrap()).unwrap();
@@ -257,6 +268,10 @@ fn defaults_written_out_are_the_same_study(sweep: &Path, args: &[&str], case: &P
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("started"), "nothing runs again: {stderr}");
+    assert!(
+        stderr.contains("no case of this call starts from it"),
+        "{stderr}"
+    );
     fs::write(sweep, written(0.9 * dt)).unwrap();
     let out = raceway(args);
     let stderr = String::from_utf8_lossy(&out.stderr);

@@ -172,6 +172,7 @@ fn execute(plan: &Plan, exe: &Path, jobs: usize, cores: usize, selected: &[bool]
         .collect();
     let (tasks, before) = sort_out(plan, selected, &opts, &mut cases);
     let fresh = tasks.iter().any(|t| t.fresh);
+    announce_prep(plan, fresh);
     let mut pool = Pool {
         exe,
         jobs,
@@ -259,7 +260,7 @@ fn count(cases: &[Case], status: &str) -> usize {
     cases.iter().filter(|c| c.status == status).count()
 }
 
-/// The study's opening lines: its size, its cutoff and whether the preparation is shared.
+/// The study's opening lines: its size and its cutoff.
 fn announce(plan: &Plan, jobs: usize) {
     eprintln!(
         "study {}: {} case(s), up to {jobs} at once, in {}",
@@ -271,12 +272,32 @@ fn announce(plan: &Plan, jobs: usize) {
         Some(c) => eprintln!("cutoff {c:.4} Hz ({})", plan.cutoff_basis),
         None => eprintln!("cutoff: {}", plan.cutoff_basis),
     }
+}
+
+/// What becomes of the shared preparation in this call, once the cases are sorted out: run,
+/// resumed, done before, or not needed because no case of the call starts afresh.
+fn announce_prep(plan: &Plan, fresh: bool) {
     match (&plan.prep, &plan.not_shared) {
-        (Some(p), _) => eprintln!(
-            "preparation shared: the base runs once to the blast start, t = {} s, in {}",
-            p.end_time,
-            plan.prep_dir().display()
-        ),
+        (Some(p), _) => {
+            let dir = plan.prep_dir();
+            let how = match (fresh, results::state(&dir, p.end_time)) {
+                (false, _) => {
+                    eprintln!(
+                        "preparation shared, in {}: no case of this call starts from it",
+                        dir.display()
+                    );
+                    return;
+                }
+                (true, State::Fresh) => "the base runs once to the blast start",
+                (true, State::Resume) => "the base resumes to the blast start",
+                (true, State::Done) => "done before, to the blast start",
+            };
+            eprintln!(
+                "preparation shared: {how}, t = {} s, in {}",
+                p.end_time,
+                dir.display()
+            );
+        }
         (None, Some(why)) => eprintln!(
             "preparation not shared: {why}; each case runs {}",
             own_start(plan)
