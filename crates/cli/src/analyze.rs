@@ -124,9 +124,10 @@ fn print_summary(a: &Analysis) {
                 1e3 * r.depth_std,
                 1e3 * r.height_mean,
                 100.0 * r.open_fraction,
-                match r.roof_falls.count {
-                    1 => "1 roof fall".to_owned(),
-                    n => format!("{n} roof falls"),
+                match (r.roof_falls.count, r.roof_falls.mean_interval) {
+                    (1, _) => "1 roof fall".to_owned(),
+                    (n, Some(p)) => format!("{n} roof falls, every {p:.2} s"),
+                    (n, None) => format!("{n} roof falls"),
                 }
             ),
         );

@@ -371,6 +371,9 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
         let row = (t * 1e3).round() as i64;
         0.05 + 0.1 * (row % 400) as f64 / 400.0
     });
+    let out = raceway(&["analyze", dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("5 roof falls, every 0.40 s"), "{stdout}");
     assert_verdict(&dir, &[], "stable");
     let a = analysis(&dir);
     let falls = &a["raceway"]["roof_falls"];
