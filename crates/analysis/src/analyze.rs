@@ -105,10 +105,15 @@ pub const FORMAT: u32 = 10;
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
 
-/// Whether a signal's spread is rounding ([`ROUNDING`]).
+/// Whether a spread `std` about `mean` is rounding ([`ROUNDING`]).
+fn rounding(mean: f64, std: f64) -> bool {
+    std <= ROUNDING * mean.abs()
+}
+
+/// Whether a signal is constant: its spread is rounding.
 fn constant(x: &[f64]) -> bool {
     let (mean, std) = mean_std(x);
-    std <= ROUNDING * mean.abs()
+    rounding(mean, std)
 }
 
 /// Everything `analysis.json` holds.
@@ -625,7 +630,7 @@ fn segment(f: &Frame) -> usize {
 
 fn stats(t: &Trace, f: &Frame) -> SignalStats {
     let (mean, std) = mean_std(&t.raw);
-    if constant(&t.raw) {
+    if rounding(mean, std) {
         // Detrending leaves rounding, which the split would count as all long-term.
         return SignalStats {
             mean,

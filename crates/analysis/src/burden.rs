@@ -138,12 +138,7 @@ pub fn burden_stats(
 ) -> BurdenMotion {
     let finite: Vec<f64> = descent.iter().copied().filter(|v| v.is_finite()).collect();
     if finite.is_empty() {
-        return BurdenMotion {
-            mean: None,
-            smoothed: None,
-            travel: None,
-            judged: None,
-        };
+        return BurdenMotion::default();
     }
     let (mean, _) = mean_std(&finite);
     let period = 1.0 / cutoff;

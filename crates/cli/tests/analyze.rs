@@ -374,7 +374,11 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
     let out = raceway(&["analyze", dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("5 roof falls, every 0.40 s"), "{stdout}");
-    assert_verdict(&dir, &[], "stable");
+    assert_eq!(
+        stdout.trim().lines().last(),
+        Some("verdict: stable"),
+        "{stdout}"
+    );
     let a = analysis(&dir);
     let falls = &a["raceway"]["roof_falls"];
     assert_eq!(falls["count"].as_u64(), Some(5), "{falls}");

@@ -279,24 +279,18 @@ fn announce(plan: &Plan, jobs: usize) {
 fn announce_prep(plan: &Plan, fresh: bool) {
     match (&plan.prep, &plan.not_shared) {
         (Some(p), _) => {
-            let dir = plan.prep_dir();
-            let how = match (fresh, results::state(&dir, p.end_time)) {
-                (false, _) => {
-                    eprintln!(
-                        "preparation shared, in {}: no case of this call starts from it",
-                        dir.display()
-                    );
-                    return;
-                }
-                (true, State::Fresh) => "the base runs once to the blast start",
-                (true, State::Resume) => "the base resumes to the blast start",
-                (true, State::Done) => "done before, to the blast start",
+            let path = plan.prep_dir();
+            let dir = path.display();
+            let Some(state) = fresh.then(|| results::state(&path, p.end_time)) else {
+                eprintln!("preparation shared, in {dir}: no case of this call starts from it");
+                return;
             };
-            eprintln!(
-                "preparation shared: {how}, t = {} s, in {}",
-                p.end_time,
-                dir.display()
-            );
+            let how = match state {
+                State::Fresh => "the base runs once to the blast start",
+                State::Resume => "the base resumes to the blast start",
+                State::Done => "done before, to the blast start",
+            };
+            eprintln!("preparation shared: {how}, t = {} s, in {dir}", p.end_time);
         }
         (None, Some(why)) => eprintln!(
             "preparation not shared: {why}; each case runs {}",
