@@ -100,7 +100,7 @@ impl Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 10;
+pub const FORMAT: u32 = 11;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -344,6 +344,7 @@ fn evidence(
         long_term: pressure.map(long_term_evidence),
         stoppages: burden.map(|b| (b.stoppages, b.stopped_fraction)),
         burden_travel: travel,
+        roof_falls: raceway.map(|r| r.roof_falls.count),
     }
 }
 

@@ -332,7 +332,7 @@ fn roof_falls(a: &Analysis) -> String {
          {} mm within {} s, after which it stays below the peak less half the larger of the two \
          for as long (<code>fall_fraction</code>, <code>fall_drop</code>, \
          <code>fall_within</code>): the cavity giving way, or a void pinching off its roof. The \
-         verdict does not weigh them.</p>\n{}",
+         verdict weighs them where the burden does not descend, as its hang and slip.</p>\n{}",
         100.0 * r.fraction,
         num(1e3 * r.min_drop),
         num(r.within),

@@ -3,9 +3,14 @@
 //!
 //! The criteria are the paper's two signatures of an unstable raceway (its conclusions 1 and 2):
 //! a long-term fluctuation of the pressure in front of the tuyere on top of the short-term one,
-//! and repeated stoppages of the burden descent. Either one makes the verdict "unstable": the
-//! paper reads each alone as the raceway's unsteadiness (its Fig. 4 from the pressure alone, its
-//! Figs. 6 and 8 from the particles' motion).
+//! and the burden's cycle of stoppage, cavity expansion and slip. Either one makes the verdict
+//! "unstable": the paper reads each alone as the raceway's unsteadiness (its Fig. 4 from the
+//! pressure alone, its Figs. 6 and 8 from the particles' motion).
+//!
+//! The cycle is read from the burden's descent where the burden descends: repeated stoppages.
+//! A burden that does not descend on average (it hangs, or rides up on a growing cavity) has no
+//! descent to stop, so there the cycle is read from the cavity: repeated falls of its roof,
+//! the slips that end each hang.
 
 use serde::{Deserialize, Serialize};
 
@@ -46,16 +51,16 @@ pub struct Thresholds {
     /// turn it. Between beds filled from different seeds the quick slot's shares scattered by
     /// a sample std of 0.05, so the default is two of those.
     pub share_margin: f64,
-    /// Not part of the verdict: the roof falls where the raceway's height drops by at least
-    /// this fraction of its peak ...
+    /// The roof falls where the raceway's height drops by at least this fraction of its peak ...
     pub fall_fraction: f64,
     /// ... and by at least this many particle diameters ...
     pub fall_drop: f64,
     /// ... within this many cutoff periods: faster than the long-term swing the cutoff
     /// separates.
     pub fall_within: f64,
-    /// Not part of the verdict: a caveat says the roof falls repeatedly, where a raceway read
-    /// stable has at least this many falls in the window.
+    /// The roof falls repeatedly with at least this many falls in the window. Where the burden's
+    /// stoppages are not judged (see `min_travel`) that is the hang-and-slip cycle, and the
+    /// raceway is unstable; where they are, a raceway read stable gets a caveat instead.
     pub min_falls: f64,
 }
 
@@ -186,6 +191,8 @@ pub struct Evidence {
     /// How far the mean descent carries the burden over the window, in particle diameters;
     /// `None` when the series has no descent or the run no particle diameter.
     pub burden_travel: Option<f64>,
+    /// Falls of the roof over the window; `None` without the raceway's height.
+    pub roof_falls: Option<usize>,
 }
 
 /// The verdict and its reasons, one sentence each, with the numbers against the thresholds.
@@ -214,7 +221,8 @@ pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>) {
     }
     let long = long_term_reason(e, th, &mut reasons);
     let stops = stoppage_reason(e, th, &mut reasons);
-    let verdict = if long || stops {
+    let slips = slip_reason(e, th, &mut reasons);
+    let verdict = if long || stops || slips {
         Verdict::Unstable
     } else {
         Verdict::Stable
@@ -253,7 +261,8 @@ pub fn marginal_share(e: &Evidence, verdict: Verdict, th: &Thresholds) -> Option
     let (share, amplitude) = e.long_term?;
     let turns_on_share = verdict != Verdict::None
         && amplitude >= th.long_term_amplitude
-        && !repeated_stoppages(e, th);
+        && !repeated_stoppages(e, th)
+        && !hang_and_slip(e, th);
     (turns_on_share && (share - th.long_term_share).abs() < th.share_margin).then(|| {
         format!(
             "the verdict turns on the pressure's long-term share, {:.0}%, within {:.0} points of \
@@ -303,6 +312,46 @@ fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> 
     present
 }
 
+/// Whether the burden hangs and slips: its stoppages cannot be judged, because it does not
+/// descend on average, and the roof falls at least `min_falls` times.
+fn hang_and_slip(e: &Evidence, th: &Thresholds) -> bool {
+    e.stoppages.is_none() && e.roof_falls.is_some_and(|n| n as f64 >= th.min_falls)
+}
+
+/// Whether the burden hangs and slips, with its reason; no reason where the burden's stoppages
+/// are judged (the falls are then reported, and a stable verdict gets a caveat).
+fn slip_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
+    let (None, Some(falls)) = (e.stoppages, e.roof_falls) else {
+        return false;
+    };
+    let present = hang_and_slip(e, th);
+    reasons.push(format!(
+        "{}: over that burden the roof falls {} (min_falls {}){}",
+        if present {
+            "hang and slip"
+        } else {
+            "no hang and slip"
+        },
+        times(falls),
+        th.min_falls,
+        if present {
+            ": the cavity grows under a burden that does not come down, and gives way, \
+             repeatedly"
+        } else {
+            ""
+        }
+    ));
+    present
+}
+
+/// "once", "2 times": how often something happened.
+fn times(n: usize) -> String {
+    match n {
+        1 => "once".into(),
+        n => format!("{n} times"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -314,6 +363,7 @@ mod tests {
             long_term: Some((0.2, 0.01)),
             stoppages: Some((0, 0.0)),
             burden_travel: Some(20.0),
+            roof_falls: Some(0),
         }
     }
 
@@ -338,6 +388,57 @@ mod tests {
         // One stoppage is not repeated.
         e.stoppages = Some((1, 0.2));
         assert_eq!(judge(&e, &th).0, Verdict::Stable);
+    }
+
+    /// Roof falls decide only over a burden whose stoppages are not judged: there two falls
+    /// (min_falls) are the hang-and-slip cycle, one is not; over a descending burden any number
+    /// of falls leaves a quiet raceway stable.
+    #[test]
+    fn roof_falls_decide_over_a_burden_that_does_not_descend() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        e.roof_falls = Some(6);
+        let (v, r) = judge(&e, &th);
+        assert_eq!(v, Verdict::Stable, "the descent is judged: {r:?}");
+        assert_eq!(r.len(), 2, "no reason about the falls: {r:?}");
+        e.stoppages = None;
+        e.burden_travel = Some(-25.0);
+        let (v, r) = judge(&e, &th);
+        assert_eq!(v, Verdict::Unstable, "{r:?}");
+        assert!(r[1].contains("does not descend on average"), "{r:?}");
+        assert!(
+            r[2].starts_with(
+                "hang and slip: over that burden the roof falls 6 times (min_falls 2)"
+            ),
+            "{r:?}"
+        );
+        e.roof_falls = Some(2);
+        assert_eq!(judge(&e, &th).0, Verdict::Unstable, "two falls repeat");
+        e.roof_falls = Some(1);
+        let (v, r) = judge(&e, &th);
+        assert_eq!(v, Verdict::Stable, "{r:?}");
+        assert!(r[2].starts_with("no hang and slip: over that burden the roof falls once"));
+        // A burden that barely moves down is not judged either.
+        e.burden_travel = Some(0.5);
+        e.roof_falls = Some(3);
+        assert_eq!(judge(&e, &th).0, Verdict::Unstable);
+        // No height series, no falls to read.
+        e.roof_falls = None;
+        let (v, r) = judge(&e, &th);
+        assert_eq!((v, r.len()), (Verdict::Stable, 2), "{r:?}");
+    }
+
+    /// A verdict made unstable by the roof's falls does not turn on the pressure's share.
+    #[test]
+    fn a_hang_and_slip_is_not_marginal_on_the_share() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        e.long_term = Some((0.45, 0.08));
+        e.stoppages = None;
+        e.roof_falls = Some(1);
+        assert!(marginal_share(&e, judge(&e, &th).0, &th).is_some());
+        e.roof_falls = Some(4);
+        assert!(marginal_share(&e, judge(&e, &th).0, &th).is_none());
     }
 
     /// The caveat comes where the share decides and lies within 0.1 of 0.5, on either side; not

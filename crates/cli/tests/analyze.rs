@@ -406,6 +406,38 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
     assert!(!caveats.contains("roof falls"), "{caveats}");
 }
 
+/// The same sawtooth roof over a burden that rises at 10 mm/s, as it does over a cavity that
+/// climbs: its stoppages cannot be judged, so the five falls are the hang-and-slip cycle and
+/// the raceway is unstable, with no caveat about the falls. Asking for six makes it stable.
+#[test]
+fn a_sawtooth_roof_over_a_rising_burden_hangs_and_slips() {
+    let dir = scratch("analyze-hang-and-slip");
+    descending_run(&dir, 20.0, 150.0, &[], -0.01);
+    rewrite_height(&dir, |t, _| {
+        let row = (t * 1e3).round() as i64;
+        0.05 + 0.1 * (row % 400) as f64 / 400.0
+    });
+    assert_verdict(&dir, &[], "unstable");
+    let a = analysis(&dir);
+    let reasons = a["reasons"].to_string();
+    assert!(
+        reasons.contains("the burden does not descend on average")
+            && reasons.contains("hang and slip: over that burden the roof falls 5 times"),
+        "{reasons}"
+    );
+    assert!(
+        !a["caveats"].to_string().contains("roof falls"),
+        "{}",
+        a["caveats"]
+    );
+    assert_verdict(&dir, &["--threshold", "min_falls=6"], "stable");
+    let reasons = analysis(&dir)["reasons"].to_string();
+    assert!(
+        reasons.contains("no hang and slip: over that burden the roof falls 5 times"),
+        "{reasons}"
+    );
+}
+
 /// Without a summary the quantities that need the scenario are null and the window is the
 /// whole series.
 #[test]
