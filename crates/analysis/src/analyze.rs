@@ -68,8 +68,9 @@ pub struct Raceway {
     /// The height as a signal: a roof that rises and falls over seconds shows as a long-term
     /// part. Reported, not judged: the verdict weighs the pressure and the burden.
     pub height: SignalStats,
-    /// The roof's falls: fast drops of the height. Reported, and a caveat where a stable
-    /// raceway has them repeatedly; not judged.
+    /// The roof's falls: fast drops of the height. Judged over a burden whose stoppages are
+    /// not (hang and slip); elsewhere reported, with a caveat where a stable raceway has them
+    /// repeatedly.
     pub roof_falls: RoofFalls,
     pub volume_mean: f64,
     pub volume_std: f64,
@@ -256,8 +257,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         raceway.as_ref(),
         tuyere.as_ref(),
         pressure_stats.as_ref(),
-        motion.judged.as_ref(),
-        motion.travel,
+        &motion,
     );
     let (verdict, reasons) = judge(&evidence, th);
     let probes = probe_readings(&series, &on_base, &frame, th);
@@ -335,15 +335,15 @@ fn evidence(
     raceway: Option<&Raceway>,
     tuyere: Option<&Tuyere>,
     pressure: Option<&SignalStats>,
-    burden: Option<&Burden>,
-    travel: Option<f64>,
+    motion: &BurdenMotion,
 ) -> Evidence {
     Evidence {
         open_fraction: raceway.map(|r| r.open_fraction),
         depth_in_diameters: raceway.zip(tuyere).map(|(r, t)| r.depth_mean / t.diameter),
         long_term: pressure.map(long_term_evidence),
-        stoppages: burden.map(|b| (b.stoppages, b.stopped_fraction)),
-        burden_travel: travel,
+        stoppages: (motion.judged.as_ref()).map(|b| (b.stoppages, b.stopped_fraction)),
+        burden_mean: motion.mean,
+        burden_travel: motion.travel,
         roof_falls: raceway.map(|r| r.roof_falls.count),
     }
 }

@@ -331,8 +331,9 @@ fn roof_falls(a: &Analysis) -> String {
         "<h2>Roof falls</h2>\n<p>Drops of the raceway's height by at least {:.0}% of its peak and \
          {} mm within {} s, after which it stays below the peak less half the larger of the two \
          for as long (<code>fall_fraction</code>, <code>fall_drop</code>, \
-         <code>fall_within</code>): the cavity giving way, or a void pinching off its roof. The \
-         verdict weighs them where the burden does not descend, as its hang and slip.</p>\n{}",
+         <code>fall_within</code>): the cavity giving way, or a void pinching off its roof. Where the \
+         burden does not descend (or by less than <code>min_travel</code>), the verdict reads \
+         them as hang and slip.</p>\n{}",
         100.0 * r.fraction,
         num(1e3 * r.min_drop),
         num(r.within),

@@ -69,8 +69,8 @@ impl RoofFalls {
     }
 
     /// A caveat where a raceway read stable has its roof fall at least `min_falls` times: the
-    /// paper's cycle of expansion and slip, which the verdict weighs only over a burden that
-    /// does not descend (so here the burden descends without repeated stoppages).
+    /// paper's cycle of expansion and slip, which the verdict weighs only over a burden whose
+    /// stoppages it cannot judge (so here the burden descends without repeated stoppages).
     pub fn caveat(&self, verdict: Verdict, th: &Thresholds) -> Option<String> {
         let repeated = verdict == Verdict::Stable && self.count as f64 >= th.min_falls;
         repeated.then(|| {
@@ -82,8 +82,8 @@ impl RoofFalls {
                  drop of the raceway's height by at least {:.0}% of its peak and {:.1} mm within \
                  {:.3} s (fall_fraction, fall_drop, fall_within): the cavity gives way, or a void \
                  pinches off its roof, as in the paper's cycle of expansion and slip above the \
-                 inlet; the verdict weighs the falls only where the burden does not descend, \
-                 and here it descends without stopping repeatedly",
+                 inlet; the verdict weighs the falls only where the burden does not descend by \
+                 at least min_travel, and here it descends without stopping repeatedly",
                 self.count,
                 th.min_falls,
                 100.0 * self.fraction,

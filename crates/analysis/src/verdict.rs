@@ -186,8 +186,12 @@ pub struct Evidence {
     pub depth_in_diameters: Option<f64>,
     /// The pressure's long-term share and long-term std over |mean|; `None` without a probe.
     pub long_term: Option<(f64, f64)>,
-    /// Stoppage count and stopped fraction; `None` without a descending burden.
+    /// Stoppage count and stopped fraction; `None` where they are not judged: no burden
+    /// reading, or a burden that does not descend, or by less than `min_travel` diameters.
     pub stoppages: Option<(usize, f64)>,
+    /// The burden's mean descent, m/s; `None` without a reading (no descent column, or no
+    /// finite sample: no particle above the roof, or a tuyere in a floor or ceiling).
+    pub burden_mean: Option<f64>,
     /// How far the mean descent carries the burden over the window, in particle diameters;
     /// `None` when the series has no descent or the run no particle diameter.
     pub burden_travel: Option<f64>,
@@ -254,7 +258,8 @@ fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) ->
 }
 
 /// A caveat where a raceway's verdict turns on the pressure's long-term share (its amplitude is
-/// past its floor and the burden does not stop repeatedly) and the share lies within
+/// past its floor, and the burden neither stops repeatedly nor hangs and slips) and the share
+/// lies within
 /// `share_margin` of its threshold: one run's share is a sample, and near the threshold another
 /// bed may read the other side of it.
 pub fn marginal_share(e: &Evidence, verdict: Verdict, th: &Thresholds) -> Option<String> {
@@ -286,8 +291,9 @@ fn repeated_stoppages(e: &Evidence, th: &Thresholds) -> bool {
 /// Whether the burden stops repeatedly, with its reason.
 fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
     let Some((count, fraction)) = e.stoppages else {
-        reasons.push(match e.burden_travel {
-            Some(travel) if travel > 0.0 => format!(
+        reasons.push(match (e.burden_mean, e.burden_travel) {
+            (None, _) => "no reading of the burden above the roof: stoppages are not judged".into(),
+            (Some(_), Some(travel)) if travel > 0.0 => format!(
                 "the burden stands nearly still: its mean descent carries it {travel:.2} particle \
                  diameters over the window (min_travel {}), so stoppages are not judged",
                 th.min_travel
@@ -312,44 +318,49 @@ fn stoppage_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> 
     present
 }
 
-/// Whether the burden hangs and slips: its stoppages cannot be judged, because it does not
-/// descend on average, and the roof falls at least `min_falls` times.
+/// The roof falls over a burden that is read but whose stoppages are not judged (it does not
+/// descend on average, or by less than `min_travel` diameters), if there is such a burden.
+fn falls_over_a_hanging_burden(e: &Evidence) -> Option<usize> {
+    match (e.stoppages, e.burden_mean) {
+        (None, Some(_)) => e.roof_falls,
+        _ => None,
+    }
+}
+
+/// Whether the burden hangs and slips: the roof falls at least `min_falls` times over a burden
+/// whose stoppages are not judged.
 fn hang_and_slip(e: &Evidence, th: &Thresholds) -> bool {
-    e.stoppages.is_none() && e.roof_falls.is_some_and(|n| n as f64 >= th.min_falls)
+    falls_over_a_hanging_burden(e).is_some_and(|n| n as f64 >= th.min_falls)
 }
 
 /// Whether the burden hangs and slips, with its reason; no reason where the burden's stoppages
-/// are judged (the falls are then reported, and a stable verdict gets a caveat).
+/// are judged (the falls are then reported, and a stable verdict gets a caveat), nor without a
+/// burden reading.
 fn slip_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool {
-    let (None, Some(falls)) = (e.stoppages, e.roof_falls) else {
+    let Some(falls) = falls_over_a_hanging_burden(e) else {
         return false;
     };
     let present = hang_and_slip(e, th);
-    reasons.push(format!(
-        "{}: over that burden the roof falls {} (min_falls {}){}",
-        if present {
-            "hang and slip"
-        } else {
-            "no hang and slip"
-        },
-        times(falls),
-        th.min_falls,
-        if present {
-            ": the cavity grows under a burden that does not come down, and gives way, \
-             repeatedly"
-        } else {
-            ""
-        }
-    ));
+    reasons.push(match falls {
+        _ if present => format!(
+            "hang and slip: the cavity grows under a burden that does not come down, and its \
+             roof gives way {falls} times (min_falls {})",
+            th.min_falls
+        ),
+        0 => format!(
+            "no hang and slip: the roof does not fall (min_falls {})",
+            th.min_falls
+        ),
+        1 => format!(
+            "no hang and slip: the roof falls once (min_falls {})",
+            th.min_falls
+        ),
+        n => format!(
+            "no hang and slip: the roof falls {n} times (min_falls {})",
+            th.min_falls
+        ),
+    });
     present
-}
-
-/// "once", "2 times": how often something happened.
-fn times(n: usize) -> String {
-    match n {
-        1 => "once".into(),
-        n => format!("{n} times"),
-    }
 }
 
 #[cfg(test)]
@@ -362,6 +373,7 @@ mod tests {
             depth_in_diameters: Some(10.0),
             long_term: Some((0.2, 0.01)),
             stoppages: Some((0, 0.0)),
+            burden_mean: Some(0.13),
             burden_travel: Some(20.0),
             roof_falls: Some(0),
         }
@@ -402,14 +414,14 @@ mod tests {
         assert_eq!(v, Verdict::Stable, "the descent is judged: {r:?}");
         assert_eq!(r.len(), 2, "no reason about the falls: {r:?}");
         e.stoppages = None;
+        e.burden_mean = Some(-0.03);
         e.burden_travel = Some(-25.0);
         let (v, r) = judge(&e, &th);
         assert_eq!(v, Verdict::Unstable, "{r:?}");
         assert!(r[1].contains("does not descend on average"), "{r:?}");
         assert!(
-            r[2].starts_with(
-                "hang and slip: over that burden the roof falls 6 times (min_falls 2)"
-            ),
+            r[2].starts_with("hang and slip: the cavity grows under a burden")
+                && r[2].ends_with("gives way 6 times (min_falls 2)"),
             "{r:?}"
         );
         e.roof_falls = Some(2);
@@ -417,8 +429,14 @@ mod tests {
         e.roof_falls = Some(1);
         let (v, r) = judge(&e, &th);
         assert_eq!(v, Verdict::Stable, "{r:?}");
-        assert!(r[2].starts_with("no hang and slip: over that burden the roof falls once"));
+        assert_eq!(r[2], "no hang and slip: the roof falls once (min_falls 2)");
+        e.roof_falls = Some(0);
+        assert_eq!(
+            judge(&e, &th).1[2],
+            "no hang and slip: the roof does not fall (min_falls 2)"
+        );
         // A burden that barely moves down is not judged either.
+        e.burden_mean = Some(0.001);
         e.burden_travel = Some(0.5);
         e.roof_falls = Some(3);
         assert_eq!(judge(&e, &th).0, Verdict::Unstable);
@@ -426,6 +444,14 @@ mod tests {
         e.roof_falls = None;
         let (v, r) = judge(&e, &th);
         assert_eq!((v, r.len()), (Verdict::Stable, 2), "{r:?}");
+        // No burden reading (a tuyere in the floor, or no particle above the roof): nothing
+        // hangs, so the falls do not decide.
+        e.roof_falls = Some(6);
+        e.burden_mean = None;
+        e.burden_travel = None;
+        let (v, r) = judge(&e, &th);
+        assert_eq!((v, r.len()), (Verdict::Stable, 2), "{r:?}");
+        assert!(r[1].starts_with("no reading of the burden"), "{r:?}");
     }
 
     /// A verdict made unstable by the roof's falls does not turn on the pressure's share.
@@ -435,6 +461,8 @@ mod tests {
         let mut e = evidence();
         e.long_term = Some((0.45, 0.08));
         e.stoppages = None;
+        e.burden_mean = Some(-0.03);
+        e.burden_travel = Some(-25.0);
         e.roof_falls = Some(1);
         assert!(marginal_share(&e, judge(&e, &th).0, &th).is_some());
         e.roof_falls = Some(4);

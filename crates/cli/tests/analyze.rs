@@ -422,7 +422,8 @@ fn a_sawtooth_roof_over_a_rising_burden_hangs_and_slips() {
     let reasons = a["reasons"].to_string();
     assert!(
         reasons.contains("the burden does not descend on average")
-            && reasons.contains("hang and slip: over that burden the roof falls 5 times"),
+            && reasons.contains("hang and slip: the cavity grows under a burden")
+            && reasons.contains("gives way 5 times (min_falls 2)"),
         "{reasons}"
     );
     assert!(
@@ -433,7 +434,7 @@ fn a_sawtooth_roof_over_a_rising_burden_hangs_and_slips() {
     assert_verdict(&dir, &["--threshold", "min_falls=6"], "stable");
     let reasons = analysis(&dir)["reasons"].to_string();
     assert!(
-        reasons.contains("no hang and slip: over that burden the roof falls 5 times"),
+        reasons.contains("no hang and slip: the roof falls 5 times (min_falls 6)"),
         "{reasons}"
     );
 }

@@ -353,9 +353,9 @@ struct RegimeMap {
 /// What the verdict weighed, to write under a case's marker, a line each: the pressure's
 /// long-term share, and the share of the window the burden stood stopped, or where its stoppages
 /// were not judged whether it stood still or rose (by less or more than a particle diameter over
-/// the window); then how often the roof fell, which the verdict weighs only over a burden so
-/// not judged (hang and slip). The colour
-/// shows only the first, and a furnace's verdict often rests on the second.
+/// the window); then how often the roof fell, which the verdict weighs only over a burden whose
+/// stoppages are not judged (hang and slip). The colour shows only the first, and a verdict
+/// often rests on the second or the third.
 fn evidence(c: &Case) -> Vec<String> {
     let Some(r) = &c.result else {
         return Vec::new();
@@ -419,7 +419,8 @@ fn regime_map(dir: &Path, axes: &[Axis], cases: &[Case]) -> Result<Figure, Analy
          long-term share (grey without a probe or a result), with that share written under it and \
          the share of the window the burden stood stopped (or, where the burden moved too little \
          for its stoppages to be judged, whether it stood still or rose), and how often the roof \
-         fell, which the verdict counts over such a burden as hang and slip{}.",
+         fell, which the verdict counts as hang and slip over a burden whose stoppages are not \
+         judged{}.",
         if y.is_some() { "values of the first two axes" } else { "value of the axis" },
         note.as_ref().map_or_else(String::new, |n| format!("; {n}"))
     );
