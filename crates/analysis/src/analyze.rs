@@ -12,7 +12,7 @@ use crate::signal::{
     autocorrelation, correlation, detrend, dominant_periods, first_peak, mean_std, split, welch,
     Spectrum,
 };
-use crate::verdict::{judge, marginal_share, Evidence, Thresholds, Verdict};
+use crate::verdict::{judge, marginal_share, Criterion, Evidence, Thresholds, Verdict};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -101,7 +101,7 @@ impl Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 11;
+pub const FORMAT: u32 = 12;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -133,6 +133,8 @@ pub struct Analysis {
     pub samples: usize,
     pub verdict: Verdict,
     pub reasons: Vec<String>,
+    /// The criteria that made the verdict unstable, in the order of `reasons`.
+    pub unstable_by: Vec<Criterion>,
     /// What the verdict does not cover, such as a blast that changes within the window.
     pub caveats: Vec<String>,
     pub probe: Option<String>,
@@ -259,7 +261,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         pressure_stats.as_ref(),
         &motion,
     );
-    let (verdict, reasons) = judge(&evidence, th);
+    let (verdict, reasons, unstable_by) = judge(&evidence, th);
     let probes = probe_readings(&series, &on_base, &frame, th);
     let depth = on_base("raceway_depth");
     let thirds = depth.as_deref().and_then(Thirds::of);
@@ -289,6 +291,7 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
         samples: frame.n,
         verdict,
         reasons,
+        unstable_by,
         caveats,
         probe: probe.clone(),
         pressure: pressure_stats,

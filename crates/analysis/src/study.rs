@@ -9,7 +9,7 @@ pub use map::draw;
 pub use page::write_html;
 
 use crate::analyze::{write_atomic, Analysis};
-use crate::verdict::Verdict;
+use crate::verdict::{Criterion, Verdict};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -48,6 +48,8 @@ pub struct CaseResult {
     /// Particle diameters the burden's mean descent carried it over the window; below
     /// `min_travel` its stoppages are not judged.
     pub burden_travel: Option<f64>,
+    /// The criteria that made it unstable.
+    pub unstable_by: Vec<Criterion>,
 }
 
 impl CaseResult {
@@ -67,6 +69,7 @@ impl CaseResult {
             height_long_term_std: a.raceway.as_ref().map(|r| r.height.long_term_std),
             roof_falls: a.raceway.as_ref().map(|r| r.roof_falls.count),
             burden_travel: a.burden_travel,
+            unstable_by: a.unstable_by.clone(),
         }
     }
 }
@@ -86,7 +89,7 @@ pub struct Case {
 }
 
 /// The columns of `sweep.csv` after `case` and the axis keys.
-pub const RESULT_COLUMNS: [&str; 13] = [
+pub const RESULT_COLUMNS: [&str; 14] = [
     "status",
     "verdict",
     "long_term_share",
@@ -100,6 +103,7 @@ pub const RESULT_COLUMNS: [&str; 13] = [
     "stopped_fraction",
     "height_long_term_std",
     "roof_falls",
+    "unstable_by",
 ];
 
 /// The text of `sweep.csv`: `case`, one column per axis key, then [`RESULT_COLUMNS`]; empty
@@ -124,7 +128,7 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
         let r = c.result.as_ref();
         let _ = writeln!(
             out,
-            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.status,
             r.map_or(String::new(), |r| r.verdict.to_string()),
             num(r.and_then(|r| r.long_term_share)),
@@ -140,9 +144,15 @@ pub fn csv(axes: &[Axis], cases: &[Case]) -> String {
             num(r.and_then(|r| r.height_long_term_std)),
             r.and_then(|r| r.roof_falls)
                 .map_or(String::new(), |n| n.to_string()),
+            r.map_or(String::new(), |r| unstable_by(&r.unstable_by)),
         );
     }
     out
+}
+
+/// The criteria joined by `+`, as `sweep.csv` writes them (empty for none).
+pub fn unstable_by(by: &[Criterion]) -> String {
+    by.iter().map(|c| c.name()).collect::<Vec<_>>().join("+")
 }
 
 /// Writes `sweep.csv` atomically.
@@ -189,6 +199,10 @@ mod tests {
             height_long_term_std: Some(0.004),
             roof_falls: Some(3),
             burden_travel: Some(3.0),
+            unstable_by: match verdict {
+                Verdict::Unstable => vec![Criterion::Stoppages],
+                _ => Vec::new(),
+            },
         }
     }
 
@@ -295,6 +309,7 @@ mod tests {
                     height_long_term_std: Some(0.0035),
                     roof_falls: Some(4),
                     burden_travel: None,
+                    unstable_by: Vec::new(),
                 }),
                 error: None,
             },
@@ -312,12 +327,24 @@ mod tests {
             lines[0],
             "case,gas.inlet.0.diameter,status,verdict,long_term_share,\
              pressure_kinetic_correlation,efficiency,blast_energy,depth_mean,blast_power,\
-             depth_change,stoppages,stopped_fraction,height_long_term_std,roof_falls"
+             depth_change,stoppages,stopped_fraction,height_long_term_std,roof_falls,unstable_by"
         );
         assert_eq!(
             lines[1],
-            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035,4"
+            "d0.008,0.008,completed,stable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035,4,"
         );
-        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,,,,,");
+        assert_eq!(lines[2], "d0.012,0.012,pending,,,,,,,,,,,,,");
+        // An unstable case names what made it so.
+        let mut unstable = cases[0].clone();
+        let r = unstable.result.as_mut().unwrap();
+        r.verdict = Verdict::Unstable;
+        r.unstable_by = vec![Criterion::LongTerm, Criterion::HangAndSlip];
+        let text = csv(&axes, &[unstable]);
+        assert!(
+            text.lines().nth(1).unwrap().ends_with(
+                ",unstable,0.25,-0.5,0.01,12,0.1,6,0.12,,,0.0035,4,long_term+hang_and_slip"
+            ),
+            "{text}"
+        );
     }
 }

@@ -177,6 +177,38 @@ impl std::fmt::Display for Verdict {
     }
 }
 
+/// A criterion of instability, as `analysis.json`'s `unstable_by` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// The pressure's long-term fluctuation (the paper's conclusion 2).
+    LongTerm,
+    /// Repeated stoppages of a descending burden (conclusion 1).
+    Stoppages,
+    /// Repeated roof falls over a burden that does not descend (conclusion 1).
+    HangAndSlip,
+}
+
+impl Criterion {
+    /// In words, for a page.
+    pub fn words(self) -> &'static str {
+        match self {
+            Criterion::LongTerm => "pressure",
+            Criterion::Stoppages => "stoppages",
+            Criterion::HangAndSlip => "hang and slip",
+        }
+    }
+
+    /// Its name in `analysis.json` and `sweep.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::LongTerm => "long_term",
+            Criterion::Stoppages => "stoppages",
+            Criterion::HangAndSlip => "hang_and_slip",
+        }
+    }
+}
+
 /// The measured quantities that the verdict reads.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Evidence {
@@ -199,12 +231,13 @@ pub struct Evidence {
     pub roof_falls: Option<usize>,
 }
 
-/// The verdict and its reasons, one sentence each, with the numbers against the thresholds.
-pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>) {
+/// The verdict, its reasons (one sentence each, with the numbers against the thresholds) and
+/// the criteria that made it unstable (none for a stable raceway or none).
+pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>, Vec<Criterion>) {
     let mut reasons = Vec::new();
     let Some(open) = e.open_fraction else {
         reasons.push("the series has no raceway columns (no tuyere): no raceway to judge".into());
-        return (Verdict::None, reasons);
+        return (Verdict::None, reasons, Vec::new());
     };
     if open < th.open_fraction {
         reasons.push(format!(
@@ -213,7 +246,7 @@ pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>) {
             100.0 * open,
             100.0 * th.open_fraction
         ));
-        return (Verdict::None, reasons);
+        return (Verdict::None, reasons, Vec::new());
     }
     if let Some(d) = e.depth_in_diameters.filter(|&d| d < th.min_depth) {
         reasons.push(format!(
@@ -221,17 +254,20 @@ pub fn judge(e: &Evidence, th: &Thresholds) -> (Verdict, Vec<String>) {
              (min_depth)",
             th.min_depth
         ));
-        return (Verdict::None, reasons);
+        return (Verdict::None, reasons, Vec::new());
     }
-    let long = long_term_reason(e, th, &mut reasons);
-    let stops = stoppage_reason(e, th, &mut reasons);
-    let slips = slip_reason(e, th, &mut reasons);
-    let verdict = if long || stops || slips {
-        Verdict::Unstable
-    } else {
+    let held = [
+        (Criterion::LongTerm, long_term_reason(e, th, &mut reasons)),
+        (Criterion::Stoppages, stoppage_reason(e, th, &mut reasons)),
+        (Criterion::HangAndSlip, slip_reason(e, th, &mut reasons)),
+    ];
+    let by: Vec<Criterion> = (held.into_iter()).filter(|h| h.1).map(|h| h.0).collect();
+    let verdict = if by.is_empty() {
         Verdict::Stable
+    } else {
+        Verdict::Unstable
     };
-    (verdict, reasons)
+    (verdict, reasons, by)
 }
 
 /// Whether the long-term fluctuation is present, with its reason.
@@ -381,7 +417,7 @@ mod tests {
 
     #[test]
     fn quiet_raceway_is_stable() {
-        let (v, r) = judge(&evidence(), &Thresholds::default());
+        let (v, r, _) = judge(&evidence(), &Thresholds::default());
         assert_eq!(v, Verdict::Stable, "{r:?}");
         assert_eq!(r.len(), 2);
     }
@@ -410,13 +446,13 @@ mod tests {
         let th = Thresholds::default();
         let mut e = evidence();
         e.roof_falls = Some(6);
-        let (v, r) = judge(&e, &th);
+        let (v, r, _) = judge(&e, &th);
         assert_eq!(v, Verdict::Stable, "the descent is judged: {r:?}");
         assert_eq!(r.len(), 2, "no reason about the falls: {r:?}");
         e.stoppages = None;
         e.burden_mean = Some(-0.03);
         e.burden_travel = Some(-25.0);
-        let (v, r) = judge(&e, &th);
+        let (v, r, _) = judge(&e, &th);
         assert_eq!(v, Verdict::Unstable, "{r:?}");
         assert!(r[1].contains("does not descend on average"), "{r:?}");
         assert!(
@@ -427,7 +463,7 @@ mod tests {
         e.roof_falls = Some(2);
         assert_eq!(judge(&e, &th).0, Verdict::Unstable, "two falls repeat");
         e.roof_falls = Some(1);
-        let (v, r) = judge(&e, &th);
+        let (v, r, _) = judge(&e, &th);
         assert_eq!(v, Verdict::Stable, "{r:?}");
         assert_eq!(r[2], "no hang and slip: the roof falls once (min_falls 2)");
         e.roof_falls = Some(0);
@@ -442,16 +478,57 @@ mod tests {
         assert_eq!(judge(&e, &th).0, Verdict::Unstable);
         // No height series, no falls to read.
         e.roof_falls = None;
-        let (v, r) = judge(&e, &th);
+        let (v, r, _) = judge(&e, &th);
         assert_eq!((v, r.len()), (Verdict::Stable, 2), "{r:?}");
         // No burden reading (a tuyere in the floor, or no particle above the roof): nothing
         // hangs, so the falls do not decide.
         e.roof_falls = Some(6);
         e.burden_mean = None;
         e.burden_travel = None;
-        let (v, r) = judge(&e, &th);
+        let (v, r, _) = judge(&e, &th);
         assert_eq!((v, r.len()), (Verdict::Stable, 2), "{r:?}");
         assert!(r[1].starts_with("no reading of the burden"), "{r:?}");
+    }
+
+    /// The criteria that held are named, in table order, and only for an unstable verdict.
+    #[test]
+    fn the_criteria_that_held_are_named() {
+        let th = Thresholds::default();
+        let mut e = evidence();
+        assert_eq!(judge(&e, &th).2, vec![]);
+        e.long_term = Some((0.7, 0.08));
+        assert_eq!(judge(&e, &th).2, vec![Criterion::LongTerm]);
+        e.stoppages = Some((3, 0.2));
+        assert_eq!(
+            judge(&e, &th).2,
+            vec![Criterion::LongTerm, Criterion::Stoppages]
+        );
+        e.stoppages = None;
+        e.burden_mean = Some(-0.03);
+        e.burden_travel = Some(-25.0);
+        e.roof_falls = Some(3);
+        let (v, _, by) = judge(&e, &th);
+        assert_eq!(
+            (v, by),
+            (
+                Verdict::Unstable,
+                vec![Criterion::LongTerm, Criterion::HangAndSlip]
+            )
+        );
+        e.open_fraction = Some(0.1);
+        assert_eq!(judge(&e, &th), (Verdict::None, judge(&e, &th).1, vec![]));
+        let names: Vec<&str> = [
+            Criterion::LongTerm,
+            Criterion::Stoppages,
+            Criterion::HangAndSlip,
+        ]
+        .map(Criterion::name)
+        .to_vec();
+        assert_eq!(names, ["long_term", "stoppages", "hang_and_slip"]);
+        assert_eq!(
+            serde_json::to_string(&Criterion::HangAndSlip).unwrap(),
+            "\"hang_and_slip\""
+        );
     }
 
     /// A verdict made unstable by the roof's falls does not turn on the pressure's share.

@@ -206,6 +206,7 @@ table.cases td:first-child { white-space: normal; min-width: 9em; }
 table.cases th:first-child, table.cases td:first-child { position: sticky; left: 0; z-index: 1; }
 table.cases th:first-child { background: var(--panel); }
 table.cases td:first-child { background: #fff; }
+span.by { color: var(--muted); font-size: 0.9em; }
 span.note { display: inline-block; white-space: normal; min-width: 240px; max-width: 420px;
             color: var(--muted); }
 figure { margin: 24px 0; }

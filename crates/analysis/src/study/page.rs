@@ -7,6 +7,7 @@ use crate::analyze::write_atomic;
 use crate::error::AnalysisError;
 use crate::plots::Figure;
 use crate::report::html::{self, badge, breakable, escape, opt, pct, table, url_path, NONE};
+use crate::study::CaseResult;
 use crate::verdict::Verdict;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -45,6 +46,19 @@ pub fn write_html(
         body.push_str(&html::figure(f, base)?);
     }
     write_atomic(path, html::page(title, &body).as_bytes())
+}
+
+/// The verdict's badge, and under an unstable one what made it so.
+fn verdict_cell(r: &CaseResult) -> String {
+    let by: Vec<&str> = r.unstable_by.iter().map(|c| c.words()).collect();
+    if by.is_empty() {
+        return badge(r.verdict);
+    }
+    format!(
+        "{}<br><span class=\"by\">{}</span>",
+        badge(r.verdict),
+        escape(&by.join(" + "))
+    )
 }
 
 /// How many cases have each verdict, and how many have none yet.
@@ -106,7 +120,7 @@ fn row(axes: &[Axis], c: &Case) -> Vec<String> {
     let r = c.result.as_ref();
     cells.extend([
         escape(&c.status),
-        r.map_or_else(|| NONE.to_owned(), |r| badge(r.verdict)),
+        r.map_or_else(|| NONE.to_owned(), verdict_cell),
         pct(r.and_then(|r| r.long_term_share)),
         opt(r.and_then(|r| r.pressure_kinetic_correlation), 1.0),
         opt(r.and_then(|r| r.efficiency), 1.0),

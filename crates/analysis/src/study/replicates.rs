@@ -185,6 +185,7 @@ mod tests {
                 height_long_term_std: None,
                 roof_falls: None,
                 burden_travel: None,
+                unstable_by: Vec::new(),
             }),
             error: None,
         }
