@@ -101,7 +101,7 @@ impl Energy {
 
 /// The version of `analysis.json`'s contents, raised whenever they gain a field or a number is
 /// computed differently, so that a sweep writes a case's outputs again rather than keep the old.
-pub const FORMAT: u32 = 12;
+pub const FORMAT: u32 = 13;
 
 /// Below this fraction of its mean's size a signal's spread is rounding: the signal is constant.
 const ROUNDING: f64 = 1e-12;
@@ -246,7 +246,11 @@ pub fn analyze(dir: &Path, opts: &Options) -> Result<(Analysis, Traces), Analysi
     let kinetic = trace(&ke, &frame);
     let th = &opts.thresholds;
     let tuyere = info.as_ref().and_then(|i| i.tuyere.clone());
-    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame, th);
+    let signals = (
+        pressure.as_ref().map(|p| p.raw.as_slice()),
+        kinetic.raw.as_slice(),
+    );
+    let raceway = raceway_stats(&on_base, tuyere.as_ref(), &frame, th, signals);
     let descent = on_base("burden_descent");
     let diameter = tuyere.as_ref().map(|t| t.dem_diameter);
     let motion = descent.as_ref().map_or_else(BurdenMotion::default, |d| {
@@ -670,11 +674,14 @@ fn long_term_evidence(s: &SignalStats) -> (f64, f64) {
     (s.long_term_share, amplitude)
 }
 
+/// The raceway's size and roof over the window, and how the pressure and the kinetic energy move
+/// across the roof's falls.
 fn raceway_stats(
     on_base: &dyn Fn(&str) -> Option<Vec<f64>>,
     tuyere: Option<&Tuyere>,
     f: &Frame,
     th: &Thresholds,
+    (pressure, kinetic): (Option<&[f64]>, &[f64]),
 ) -> Option<Raceway> {
     let depth = on_base("raceway_depth")?;
     let height = on_base("raceway_height")?;
@@ -690,14 +697,12 @@ fn raceway_stats(
         height_mean: hm,
         height_std: hs,
         height: stats(&trace(&height, f), f),
-        roof_falls: RoofFalls::find(
-            &height,
-            f.t0,
-            f.dt,
-            f.cutoff,
-            th,
-            tuyere.map(|t| t.dem_diameter),
-        ),
+        roof_falls: {
+            let diameter = tuyere.map(|t| t.dem_diameter);
+            let mut falls = RoofFalls::find(&height, f.t0, f.dt, f.cutoff, th, diameter);
+            falls.respond(pressure, kinetic, f.t0, f.dt);
+            falls
+        },
         volume_mean: vm,
         volume_std: vs,
         open_fraction: open,

@@ -279,6 +279,12 @@ fn raceway(a: &Analysis) -> String {
             ),
         ),
         ("Roof falls", falls(&r.roof_falls)),
+        (
+            "Across a fall",
+            r.roof_falls
+                .across()
+                .map_or_else(|| NONE.to_owned(), |w| escape(&w)),
+        ),
         ("Volume (cm³)", pm(r.volume_mean, r.volume_std, 1e6)),
         ("Open in", pct(Some(r.open_fraction))),
         (

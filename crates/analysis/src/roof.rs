@@ -17,15 +17,83 @@
 use crate::verdict::{Thresholds, Verdict};
 use serde::Serialize;
 
-/// One fall: when its peak was, and the heights at the peak and at the trough after it.
+/// One fall: when its peak and its trough were, and the heights there.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Fall {
     /// Time of the peak, s: from the first sample in [`falls`], in the run's time in
     /// [`RoofFalls`].
     pub at: f64,
+    /// Time of the trough, s, counted as `at` is.
+    pub trough_at: f64,
     /// Heights at the peak and at the trough, m.
     pub from: f64,
     pub to: f64,
+}
+
+/// How a signal moves across the roof's falls: its mean over `within` before each fall's peak,
+/// against its mean over `within` after the fall's trough (the time over which the fall holds),
+/// averaged over the falls whose two spans lie in the window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Response {
+    /// How many falls it is averaged over.
+    pub falls: usize,
+    pub before: f64,
+    pub after: f64,
+    /// `after − before`, and its standard error over the falls (`null` with one).
+    pub change: f64,
+    pub stderr: Option<f64>,
+}
+
+impl Response {
+    /// The response of `signal` (sampled from `t0` every `dt`) to `falls`, over spans of
+    /// `within` s; `None` when no fall has both spans inside the signal.
+    pub fn of(falls: &[Fall], signal: &[f64], t0: f64, dt: f64, within: f64) -> Option<Response> {
+        let n = signal.len();
+        let span = ((within / dt).round() as usize).clamp(1, n.max(1));
+        let index = |t: f64| ((t - t0) / dt).round().max(0.0) as usize;
+        let mean = |r: std::ops::Range<usize>| {
+            let v: Vec<f64> = signal[r]
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let pairs: Vec<(f64, f64)> = (falls.iter())
+            .filter_map(|f| {
+                let (peak, trough) = (index(f.at), index(f.trough_at));
+                if peak < span || trough + span >= n {
+                    return None;
+                }
+                Some((
+                    mean(peak - span..peak)?,
+                    mean(trough + 1..trough + span + 1)?,
+                ))
+            })
+            .collect();
+        let k = pairs.len();
+        if k == 0 {
+            return None;
+        }
+        let avg = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / k as f64;
+        let (before, after) = (avg(&|p| p.0), avg(&|p| p.1));
+        let change = after - before;
+        let stderr = (k >= 2).then(|| {
+            let var = pairs
+                .iter()
+                .map(|p| (p.1 - p.0 - change).powi(2))
+                .sum::<f64>()
+                / (k - 1) as f64;
+            (var / k as f64).sqrt()
+        });
+        Some(Response {
+            falls: k,
+            before,
+            after,
+            change,
+            stderr,
+        })
+    }
 }
 
 /// The roof's falls over a window, and the floors they were found with.
@@ -40,6 +108,10 @@ pub struct RoofFalls {
     pub fraction: f64,
     pub min_drop: f64,
     pub within: f64,
+    /// How the pressure (Pa, at the verdict's probe) and the particles' kinetic energy (J) move
+    /// across a fall; `null` without falls to average over (or, for the pressure, a probe).
+    pub pressure: Option<Response>,
+    pub kinetic_energy: Option<Response>,
 }
 
 impl RoofFalls {
@@ -57,7 +129,10 @@ impl RoofFalls {
         let min_drop = th.fall_drop * diameter.unwrap_or(0.0);
         let within = th.fall_within / cutoff;
         let mut found = falls(height, dt, th.fall_fraction, min_drop, within);
-        found.iter_mut().for_each(|f| f.at += t0);
+        found.iter_mut().for_each(|f| {
+            f.at += t0;
+            f.trough_at += t0;
+        });
         RoofFalls {
             count: found.len(),
             mean_interval: mean_interval(&found),
@@ -65,7 +140,46 @@ impl RoofFalls {
             fraction: th.fall_fraction,
             min_drop,
             within,
+            pressure: None,
+            kinetic_energy: None,
         }
+    }
+
+    /// How the pressure and the kinetic energy move across a fall, in words: the change ± its
+    /// standard error, from the level before; `None` without a response to tell.
+    pub fn across(&self) -> Option<String> {
+        let ke = self.kinetic_energy?;
+        let se = |r: &Response, scale: f64, digits: usize| {
+            r.stderr
+                .map_or_else(String::new, |e| format!(" ± {:.*}", digits, scale * e))
+        };
+        let pressure = self.pressure.map_or_else(String::new, |p| {
+            format!(
+                "pressure {:+.0}{} Pa from {:.0} Pa, ",
+                p.change,
+                se(&p, 1.0, 0),
+                p.before
+            )
+        });
+        let pct = if ke.before != 0.0 {
+            100.0 / ke.before
+        } else {
+            0.0
+        };
+        Some(format!(
+            "over {} falls, {pressure}kinetic energy {:+.1}{}% from {} J",
+            ke.falls,
+            pct * ke.change,
+            se(&ke, pct, 1),
+            three_figures(ke.before)
+        ))
+    }
+
+    /// Reads how `pressure` and `kinetic` (sampled as the height was) move across the falls.
+    pub fn respond(&mut self, pressure: Option<&[f64]>, kinetic: &[f64], t0: f64, dt: f64) {
+        let of = |s: &[f64]| Response::of(&self.falls, s, t0, dt, self.within);
+        self.pressure = pressure.and_then(of);
+        self.kinetic_energy = of(kinetic);
     }
 
     /// A caveat where a raceway read stable has its roof fall at least `min_falls` times: the
@@ -134,6 +248,7 @@ pub fn falls(height: &[f64], dt: f64, fraction: f64, min_drop: f64, within: f64)
             Some((p, trough)) => {
                 out.push(Fall {
                     at: p as f64 * dt,
+                    trough_at: trough as f64 * dt,
                     from: height[p],
                     to: height[trough],
                 });
@@ -144,6 +259,16 @@ pub fn falls(height: &[f64], dt: f64, fraction: f64, min_drop: f64, within: f64)
         }
     }
     out
+}
+
+/// A number to three significant figures, without an exponent.
+fn three_figures(x: f64) -> String {
+    let digits = if x == 0.0 || !x.is_finite() {
+        0
+    } else {
+        (2 - x.abs().log10().floor() as i64).max(0) as usize
+    };
+    format!("{x:.digits$}")
 }
 
 /// The mean time between successive falls, s; `None` with fewer than two.
@@ -178,6 +303,90 @@ mod tests {
             assert!((fall.to - 0.0482).abs() < 1e-9, "{f:?}");
         }
         assert!((mean_interval(&f).unwrap() - 0.5).abs() < 1e-9);
+    }
+
+    /// A clean sawtooth, four falls at rows 499 + 500k with troughs one row later. The pressure
+    /// stands at 1000 Pa and at 1200 + 100k Pa over the 150 rows after the k-th drop, so over the
+    /// 100 rows before each peak it reads 1000 and over the 100 after each trough 1200 + 100k:
+    /// changes of 200, 300, 400 and 500 Pa, mean 350, sample std 129.10, standard error 64.55.
+    /// A kinetic energy of 0.01 J/s · t moves by 0.01 × 102 rows × 1 ms = 1.02e-3 J every time.
+    #[test]
+    fn the_response_to_falls_is_the_mean_change_across_them() {
+        let h: Vec<f64> = (0..2200)
+            .map(|i| 0.05 + 0.1 * (i % 500) as f64 / 500.0)
+            .collect();
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 4, "{f:?}");
+        assert!(f.iter().all(|f| (f.trough_at - f.at - DT).abs() < 1e-12));
+        let p: Vec<f64> = (0..2200)
+            .map(|i| match (i % 500, i / 500) {
+                (0..150, k) if k > 0 => 1200.0 + 100.0 * (k - 1) as f64,
+                _ => 1000.0,
+            })
+            .collect();
+        let r = Response::of(&f, &p, 0.0, DT, 0.1).unwrap();
+        assert_eq!((r.falls, r.before), (4, 1000.0));
+        assert!((r.after - 1350.0).abs() < 1e-9, "{r:?}");
+        assert!((r.change - 350.0).abs() < 1e-9, "{r:?}");
+        assert!((r.stderr.unwrap() - 64.5497).abs() < 1e-3, "{r:?}");
+        let ke: Vec<f64> = (0..2200).map(|i| 0.01 * i as f64 * DT).collect();
+        let r = Response::of(&f, &ke, 0.0, DT, 0.1).unwrap();
+        assert!((r.change - 1.02e-3).abs() < 1e-12, "{r:?}");
+        assert!(r.stderr.unwrap() < 1e-12, "{r:?}");
+        // Counted from the run's time, the same; a fall too early for its span is left out.
+        let shifted: Vec<Fall> = (f.iter())
+            .map(|f| Fall {
+                at: f.at + 2.0,
+                trough_at: f.trough_at + 2.0,
+                ..*f
+            })
+            .collect();
+        assert_eq!(
+            Response::of(&shifted, &p, 2.0, DT, 0.1),
+            Response::of(&f, &p, 0.0, DT, 0.1)
+        );
+        let r = Response::of(&f, &p, 0.0, DT, 0.6).unwrap();
+        assert_eq!(
+            r.falls, 2,
+            "the first peak has 499 rows before it and the last trough 199 after it, under 600"
+        );
+        assert!(Response::of(&f[..1], &p, 0.0, DT, 0.1)
+            .unwrap()
+            .stderr
+            .is_none());
+        assert!(Response::of(&[], &p, 0.0, DT, 0.1).is_none());
+    }
+
+    /// The words of a response: the pressure's change to the pascal, the kinetic energy's in
+    /// per cent of the level before, to three figures.
+    #[test]
+    fn the_response_in_words() {
+        assert_eq!(
+            [0.0891, 0.0013, 1798.2, 0.0].map(three_figures),
+            ["0.0891", "0.00130", "1798", "0"]
+        );
+        let response = |before, change, stderr| Response {
+            falls: 6,
+            before,
+            after: before + change,
+            change,
+            stderr,
+        };
+        let mut r = RoofFalls::find(&[0.1; 10], 0.0, DT, 8.0, &Thresholds::default(), None);
+        assert_eq!(r.across(), None);
+        r.pressure = Some(response(1802.0, -28.4, Some(39.2)));
+        r.kinetic_energy = Some(response(0.0891, 0.0015147, Some(0.004544)));
+        assert_eq!(
+            r.across().unwrap(),
+            "over 6 falls, pressure -28 ± 39 Pa from 1802 Pa, kinetic energy +1.7 ± 5.1% from \
+             0.0891 J"
+        );
+        r.pressure = None;
+        r.kinetic_energy = Some(response(0.0013, 0.0, None));
+        assert_eq!(
+            r.across().unwrap(),
+            "over 6 falls, kinetic energy +0.0% from 0.00130 J"
+        );
     }
 
     /// A steady roof of 50 mm with ±3 mm of noise (12% peak to peak), and a roof that sinks from

@@ -131,6 +131,9 @@ fn print_summary(a: &Analysis) {
                 }
             ),
         );
+        if let Some(words) = r.roof_falls.across() {
+            line("across a fall", words);
+        }
     }
     if let Some(mean) = a.burden_mean_descent {
         let travel = a

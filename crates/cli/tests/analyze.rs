@@ -374,6 +374,7 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
     let out = raceway(&["analyze", dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("5 roof falls, every 0.40 s"), "{stdout}");
+    assert!(stdout.contains("over 5 falls, pressure"), "{stdout}");
     assert_eq!(
         stdout.trim().lines().last(),
         Some("verdict: stable"),
@@ -382,9 +383,17 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
     let a = analysis(&dir);
     let falls = &a["raceway"]["roof_falls"];
     assert_eq!(falls["count"].as_u64(), Some(5), "{falls}");
+    assert_eq!(falls["pressure"]["falls"].as_u64(), Some(5), "{falls}");
+    assert_eq!(
+        falls["kinetic_energy"]["falls"].as_u64(),
+        Some(5),
+        "{falls}"
+    );
     for (k, f) in falls["falls"].as_array().unwrap().iter().enumerate() {
         let at = f["at"].as_f64().unwrap();
         assert!((at - (1.199 + 0.4 * k as f64)).abs() < 1e-6, "{falls}");
+        let trough = f["trough_at"].as_f64().unwrap();
+        assert!((trough - at - 0.001).abs() < 1e-6, "{falls}");
         assert!(
             (f["from"].as_f64().unwrap() - 0.14975).abs() < 1e-9,
             "{falls}"
