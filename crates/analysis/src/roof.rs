@@ -161,18 +161,22 @@ impl RoofFalls {
                 p.before
             )
         });
-        let pct = if ke.before != 0.0 {
-            100.0 / ke.before
+        let kinetic = if ke.before > 0.0 {
+            let pct = 100.0 / ke.before;
+            format!(
+                "{:+.1}{}% from {} J",
+                pct * ke.change,
+                se(&ke, pct, 1),
+                figures(ke.before)
+            )
         } else {
-            0.0
+            format!("{}{} J from 0 J", figures(ke.change), se(&ke, 1.0, 4))
         };
-        Some(format!(
-            "over {} falls, {pressure}kinetic energy {:+.1}{}% from {} J",
-            ke.falls,
-            pct * ke.change,
-            se(&ke, pct, 1),
-            three_figures(ke.before)
-        ))
+        let over = match ke.falls {
+            1 => "over one fall".to_owned(),
+            n => format!("over {n} falls"),
+        };
+        Some(format!("{over}, {pressure}kinetic energy {kinetic}"))
     }
 
     /// Reads how `pressure` and `kinetic` (sampled as the height was) move across the falls.
@@ -261,8 +265,9 @@ pub fn falls(height: &[f64], dt: f64, fraction: f64, min_drop: f64, within: f64)
     out
 }
 
-/// A number to three significant figures, without an exponent.
-fn three_figures(x: f64) -> String {
+/// A number without an exponent, to three significant figures, or whole where it has more
+/// digits before the point.
+fn figures(x: f64) -> String {
     let digits = if x == 0.0 || !x.is_finite() {
         0
     } else {
@@ -357,12 +362,45 @@ mod tests {
         assert!(Response::of(&[], &p, 0.0, DT, 0.1).is_none());
     }
 
+    /// One fall whose drop takes 20 rows, at the edges of the window: its peak at row 100 has
+    /// exactly 100 rows (0.1 s) before it, its trough at row 120 exactly 100 after it. The
+    /// pressure reads 1000 Pa before the peak, 5000 at it, 9000 down the drop and 1500 after the
+    /// trough, so only spans [0, 100) and [121, 220] give a change of exactly +500 Pa.
+    #[test]
+    fn the_response_reads_before_the_peak_and_after_the_trough() {
+        let h: Vec<f64> = (0..221)
+            .map(|i| match i {
+                0..=100 => 0.15,
+                101..=120 => 0.15 - 0.005 * (i - 100) as f64,
+                _ => 0.05,
+            })
+            .collect();
+        let f = falls(&h, DT, 0.3, 0.012, 0.1);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!((f[0].at - 0.100).abs() < 1e-12 && (f[0].trough_at - 0.120).abs() < 1e-12);
+        let p: Vec<f64> = (0..221)
+            .map(|i| match i {
+                0..100 => 1000.0,
+                100 => 5000.0,
+                101..=120 => 9000.0,
+                _ => 1500.0,
+            })
+            .collect();
+        let r = Response::of(&f, &p, 0.0, DT, 0.1).unwrap();
+        assert_eq!((r.falls, r.before, r.after), (1, 1000.0, 1500.0), "{r:?}");
+        assert_eq!((r.change, r.stderr), (500.0, None));
+        assert!(
+            Response::of(&f, &p[..220], 0.0, DT, 0.1).is_none(),
+            "one row short after"
+        );
+    }
+
     /// The words of a response: the pressure's change to the pascal, the kinetic energy's in
     /// per cent of the level before, to three figures.
     #[test]
     fn the_response_in_words() {
         assert_eq!(
-            [0.0891, 0.0013, 1798.2, 0.0].map(three_figures),
+            [0.0891, 0.0013, 1798.2, 0.0].map(figures),
             ["0.0891", "0.00130", "1798", "0"]
         );
         let response = |before, change, stderr| Response {
@@ -382,10 +420,13 @@ mod tests {
              0.0891 J"
         );
         r.pressure = None;
-        r.kinetic_energy = Some(response(0.0013, 0.0, None));
+        r.kinetic_energy = Some(Response {
+            falls: 1,
+            ..response(0.0013, 0.0, None)
+        });
         assert_eq!(
             r.across().unwrap(),
-            "over 6 falls, kinetic energy +0.0% from 0.00130 J"
+            "over one fall, kinetic energy +0.0% from 0.00130 J"
         );
     }
 

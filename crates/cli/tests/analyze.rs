@@ -428,6 +428,11 @@ fn a_sawtooth_roof_over_a_rising_burden_hangs_and_slips() {
     });
     assert_verdict(&dir, &[], "unstable");
     let a = analysis(&dir);
+    assert_eq!(
+        a["unstable_by"],
+        serde_json::json!(["hang_and_slip"]),
+        "{a}"
+    );
     let reasons = a["reasons"].to_string();
     assert!(
         reasons.contains("the burden does not descend on average")

@@ -282,7 +282,9 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.contains("<h1>Sweep &lt;tuyere&gt;</h1>"));
         assert!(text.contains("href=\"cases/d0.008-v10/report.html\""));
-        assert!(text.contains("<span class=\"badge unstable\">unstable</span>"));
+        assert!(text.contains(
+            "<span class=\"badge unstable\">unstable</span><br><span class=\"by\">stoppages</span>"
+        ));
         assert!(text.contains("no such file &amp; more"));
         assert!(text.contains("<th>Depth change</th>") && text.contains("<td>+2.0%</td>"));
         // Long keys wrap at their dots, in the markup only.
