@@ -279,12 +279,6 @@ fn raceway(a: &Analysis) -> String {
             ),
         ),
         ("Roof falls", falls(&r.roof_falls)),
-        (
-            "Across a fall",
-            r.roof_falls
-                .across()
-                .map_or_else(|| NONE.to_owned(), |w| escape(&w)),
-        ),
         ("Volume (cm³)", pm(r.volume_mean, r.volume_std, 1e6)),
         ("Open in", pct(Some(r.open_fraction))),
         (
@@ -339,10 +333,15 @@ fn roof_falls(a: &Analysis) -> String {
          for as long (<code>fall_fraction</code>, <code>fall_drop</code>, \
          <code>fall_within</code>): the cavity giving way, or a void pinching off its roof. Where the \
          burden does not descend (or by less than <code>min_travel</code>), the verdict reads \
-         them as hang and slip.</p>\n{}",
+         them as hang and slip.</p>\n{}{}",
         100.0 * r.fraction,
         num(1e3 * r.min_drop),
         num(r.within),
+        r.across().map_or_else(String::new, |w| format!(
+            "<p>Across a fall, before its peak against after its trough, one cutoff period \
+             each: {}.</p>\n",
+            escape(&w)
+        )),
         table(
             "stats",
             &["Peak at (s)", "Peak (mm)", "Trough (mm)", "Drop"],

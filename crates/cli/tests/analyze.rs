@@ -410,6 +410,11 @@ fn a_sawtooth_roof_falls_and_a_stable_verdict_says_so() {
     );
     let report = fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(report.contains("Roof falls</td><td>5, every"), "{report}");
+    assert!(
+        report.contains("<p>Across a fall, before its peak against after its trough")
+            && report.contains("over 5 falls, pressure"),
+        "{report}"
+    );
     assert_verdict(&dir, &["--threshold", "min_falls=6"], "stable");
     let caveats = analysis(&dir)["caveats"].to_string();
     assert!(!caveats.contains("roof falls"), "{caveats}");
