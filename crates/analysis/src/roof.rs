@@ -52,12 +52,10 @@ impl Response {
         let span = ((within / dt).round() as usize).clamp(1, n.max(1));
         let index = |t: f64| ((t - t0) / dt).round().max(0.0) as usize;
         let mean = |r: std::ops::Range<usize>| {
-            let v: Vec<f64> = signal[r]
-                .iter()
-                .copied()
+            let (sum, count) = (signal[r].iter())
                 .filter(|x| x.is_finite())
-                .collect();
-            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+                .fold((0.0, 0usize), |(s, c), x| (s + x, c + 1));
+            (count > 0).then(|| sum / count as f64)
         };
         let pairs: Vec<(f64, f64)> = (falls.iter())
             .filter_map(|f| {
@@ -75,8 +73,8 @@ impl Response {
         if k == 0 {
             return None;
         }
-        let avg = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / k as f64;
-        let (before, after) = (avg(&|p| p.0), avg(&|p| p.1));
+        let before = pairs.iter().map(|p| p.0).sum::<f64>() / k as f64;
+        let after = pairs.iter().map(|p| p.1).sum::<f64>() / k as f64;
         let change = after - before;
         let stderr = (k >= 2).then(|| {
             let var = pairs

@@ -295,9 +295,8 @@ fn long_term_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) ->
 
 /// A caveat where a raceway's verdict turns on the pressure's long-term share (its amplitude is
 /// past its floor, and the burden neither stops repeatedly nor hangs and slips) and the share
-/// lies within
-/// `share_margin` of its threshold: one run's share is a sample, and near the threshold another
-/// bed may read the other side of it.
+/// lies within `share_margin` of its threshold: one run's share is a sample, and near the
+/// threshold another bed may read the other side of it.
 pub fn marginal_share(e: &Evidence, verdict: Verdict, th: &Thresholds) -> Option<String> {
     let (share, amplitude) = e.long_term?;
     let turns_on_share = verdict != Verdict::None
@@ -377,26 +376,25 @@ fn slip_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool
         return false;
     };
     let present = hang_and_slip(e, th);
-    reasons.push(match falls {
-        _ if present => format!(
+    let what = match falls {
+        n if present => format!(
             "hang and slip: the cavity grows under a burden that does not come down, and its \
-             roof gives way {falls} times (min_falls {})",
-            th.min_falls
+             roof gives way {}",
+            times(n)
         ),
-        0 => format!(
-            "no hang and slip: the roof does not fall (min_falls {})",
-            th.min_falls
-        ),
-        1 => format!(
-            "no hang and slip: the roof falls once (min_falls {})",
-            th.min_falls
-        ),
-        n => format!(
-            "no hang and slip: the roof falls {n} times (min_falls {})",
-            th.min_falls
-        ),
-    });
+        0 => "no hang and slip: the roof does not fall".to_owned(),
+        n => format!("no hang and slip: the roof falls {}", times(n)),
+    };
+    reasons.push(format!("{what} (min_falls {})", th.min_falls));
     present
+}
+
+/// "once", "2 times": how often the roof fell.
+fn times(n: usize) -> String {
+    match n {
+        1 => "once".to_owned(),
+        n => format!("{n} times"),
+    }
 }
 
 #[cfg(test)]
