@@ -20,6 +20,7 @@ mod settling;
 pub mod signal;
 pub mod study;
 pub mod verdict;
+pub mod words;
 
 pub use analyze::{analyze, Analysis, Options, Traces};
 pub use error::AnalysisError;

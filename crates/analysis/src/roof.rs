@@ -15,6 +15,7 @@
 //! detected height for a few rows and lets it back; that flicker is not a fall.
 
 use crate::verdict::{Thresholds, Verdict};
+use crate::words::counted;
 use serde::Serialize;
 
 /// One fall: when its peak and its trough were, and the heights there.
@@ -170,11 +171,8 @@ impl RoofFalls {
         } else {
             format!("{}{} J from 0 J", figures(ke.change), se(&ke, 1.0, 4))
         };
-        let over = match ke.falls {
-            1 => "over one fall".to_owned(),
-            n => format!("over {n} falls"),
-        };
-        Some(format!("{over}, {pressure}kinetic energy {kinetic}"))
+        let over = counted(ke.falls, "one fall", "falls");
+        Some(format!("over {over}, {pressure}kinetic energy {kinetic}"))
     }
 
     /// Reads how `pressure` and `kinetic` (sampled as the height was) move across the falls.
@@ -425,6 +423,12 @@ mod tests {
         assert_eq!(
             r.across().unwrap(),
             "over one fall, kinetic energy +0.0% from 0.00130 J"
+        );
+        // A bed at rest before the falls has no level to take a share of: the change in joules.
+        r.kinetic_energy = Some(response(0.0, 0.0042, Some(0.0011)));
+        assert_eq!(
+            r.across().unwrap(),
+            "over 6 falls, kinetic energy 0.00420 ± 0.0011 J from 0 J"
         );
     }
 

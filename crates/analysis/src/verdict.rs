@@ -12,6 +12,7 @@
 //! descent to stop, so there the cycle is read from the cavity: repeated falls of its roof,
 //! the slips that end each hang.
 
+use crate::words::counted;
 use serde::{Deserialize, Serialize};
 
 /// Every threshold of the verdict.
@@ -391,10 +392,7 @@ fn slip_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool
 
 /// "once", "2 times": how often the roof fell.
 fn times(n: usize) -> String {
-    match n {
-        1 => "once".to_owned(),
-        n => format!("{n} times"),
-    }
+    counted(n, "once", "times")
 }
 
 #[cfg(test)]

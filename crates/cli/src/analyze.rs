@@ -1,5 +1,6 @@
 //! `raceway analyze RUN_DIR`: the verdict, statistics, plots and report of one run.
 
+use analysis::words::counted;
 use analysis::{analyze_and_write, Analysis, Options, Thresholds};
 use std::path::Path;
 use std::process::ExitCode;
@@ -125,9 +126,8 @@ fn print_summary(a: &Analysis) {
                 1e3 * r.height_mean,
                 100.0 * r.open_fraction,
                 match (r.roof_falls.count, r.roof_falls.mean_interval) {
-                    (1, _) => "1 roof fall".to_owned(),
-                    (n, Some(p)) => format!("{n} roof falls, every {p:.2} s"),
-                    (n, None) => format!("{n} roof falls"),
+                    (n, Some(p)) if n > 1 => format!("{n} roof falls, every {p:.2} s"),
+                    (n, _) => counted(n, "1 roof fall", "roof falls"),
                 }
             ),
         );
