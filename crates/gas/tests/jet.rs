@@ -4,6 +4,8 @@
 
 mod common;
 
+use std::sync::OnceLock;
+
 use gas::{
     BoundaryConditions, BoxFace, CellField, FaceBc, FaceFields, GasProps, GasSolver, Grid, Ramp,
     Tuyere,
@@ -106,6 +108,16 @@ const CASES: [Case; 3] = [
     },
 ];
 
+/// The flow of case `c`, computed once for all the tests that read it.
+fn flow(c: usize) -> &'static (Vec<Vec<f64>>, f64) {
+    static FLOWS: [OnceLock<(Vec<Vec<f64>>, f64)>; CASES.len()] =
+        [const { OnceLock::new() }; CASES.len()];
+    FLOWS[c].get_or_init(|| {
+        let c = &CASES[c];
+        cavity_flow(c.n, c.size, c.d, c.blast, c.zc, c.cavity)
+    })
+}
+
 /// Rows (k) of the mouth: the cells whose z-span meets the opening's centre.
 fn mouth_rows(c: &Case) -> Vec<usize> {
     let h = c.size[2] / c.n[2] as f64;
@@ -124,8 +136,9 @@ fn mouth_rows(c: &Case) -> Vec<usize> {
 /// (2.8%, 4.7%, 3.0%).
 #[test]
 fn the_mouth_is_no_sink() {
-    for c in &CASES {
-        let (p, q) = cavity_flow(c.n, c.size, c.d, c.blast, c.zc, c.cavity);
+    for (n, c) in CASES.iter().enumerate() {
+        let (p, q) = flow(n);
+        let q = *q;
         let rows = mouth_rows(c);
         let mouth = rows.iter().map(|&k| p[0][k]).fold(f64::INFINITY, f64::min);
         let (below, above) = (rows[0] - 1, rows[rows.len() - 1] + 1);
@@ -144,8 +157,8 @@ fn the_mouth_is_no_sink() {
 /// from the cavity's far edge to the far wall, and up the wall from the cavity's roof.
 #[test]
 fn pressure_falls_away_through_the_bed() {
-    for c in &CASES[..2] {
-        let (p, _) = cavity_flow(c.n, c.size, c.d, c.blast, c.zc, c.cavity);
+    for (n, c) in CASES.iter().enumerate() {
+        let (p, _) = flow(n);
         let h = c.size[2] / c.n[2] as f64;
         let k = mouth_rows(c)[0];
         let edge = (c.cavity / h).ceil() as usize;
