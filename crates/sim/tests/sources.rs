@@ -573,6 +573,7 @@ max = [0.12, 0.02, 0.16]
 rate = 0.02
 "#;
     let mut m = build(&text);
+    let e0 = m.model.system.energy();
     let (rate, blast, end) = (0.02, 0.005, 0.1);
     let mut zone = Vec::new();
     let mut burnt = 0;
@@ -627,6 +628,18 @@ rate = 0.02
     assert!(
         (removed - expected).abs() <= mass * (1.0 + 1e-9),
         "consumed {removed} kg, expected {expected} kg within one particle ({mass} kg)"
+    );
+    // The ledger closes with the burnt particles' energy carried out (docs/physics.md, "Energy
+    // ledger"), as with the box sinks.
+    let e = m.model.system.energy();
+    let (drift, dissipated) = (e.total() - e0.total(), e.dissipated - e0.dissipated);
+    assert!(
+        e.removed > e0.removed,
+        "the burnt particles carried out no energy"
+    );
+    assert!(
+        drift.abs() <= 0.01 * dissipated,
+        "ledger drift {drift:.3e} J against {dissipated:.3e} J dissipated"
     );
 }
 
