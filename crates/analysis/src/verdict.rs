@@ -381,18 +381,16 @@ fn slip_reason(e: &Evidence, th: &Thresholds, reasons: &mut Vec<String>) -> bool
         n if present => format!(
             "hang and slip: the cavity grows under a burden that does not come down, and its \
              roof gives way {}",
-            times(n)
+            counted(n, "once", "times")
         ),
         0 => "no hang and slip: the roof does not fall".to_owned(),
-        n => format!("no hang and slip: the roof falls {}", times(n)),
+        n => format!(
+            "no hang and slip: the roof falls {}",
+            counted(n, "once", "times")
+        ),
     };
     reasons.push(format!("{what} (min_falls {})", th.min_falls));
     present
-}
-
-/// "once", "2 times": how often the roof fell.
-fn times(n: usize) -> String {
-    counted(n, "once", "times")
 }
 
 #[cfg(test)]

@@ -126,7 +126,7 @@ fn print_summary(a: &Analysis) {
                 1e3 * r.height_mean,
                 100.0 * r.open_fraction,
                 match (r.roof_falls.count, r.roof_falls.mean_interval) {
-                    (n, Some(p)) if n > 1 => format!("{n} roof falls, every {p:.2} s"),
+                    (n, Some(p)) => format!("{n} roof falls, every {p:.2} s"),
                     (n, _) => counted(n, "1 roof fall", "roof falls"),
                 }
             ),

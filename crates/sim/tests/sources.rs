@@ -577,6 +577,8 @@ rate = 0.02
     let (rate, blast, end) = (0.02, 0.005, 0.1);
     let mut zone = Vec::new();
     let mut burnt = 0;
+    // Σ z of the burnt particles as they went: their potential energy over m·g.
+    let mut burnt_heights = 0.0;
     let mut outside_box_zone = 0;
     while m.model.system.time() < end {
         let t = m.model.system.time();
@@ -615,6 +617,7 @@ rate = 0.02
                 outside_box_zone += 1;
             }
             burnt += 1;
+            burnt_heights += x[2];
         }
     }
     let removed = m.model.sources.removed_by_sink()[1];
@@ -633,9 +636,12 @@ rate = 0.02
     // ledger"), as with the box sinks.
     let e = m.model.system.energy();
     let (drift, dissipated) = (e.total() - e0.total(), e.dissipated - e0.dissipated);
+    // At least their potential energy left with the burnt particles: more than the bound below,
+    // so a consume that dropped it from the ledger would break the bound.
+    let carried = mass * 9.81 * burnt_heights;
     assert!(
-        e.removed > e0.removed,
-        "the burnt particles carried out no energy"
+        carried > 0.01 * dissipated,
+        "the burnt particles carried {carried:.3e} J, within the bound of {dissipated:.3e} J"
     );
     assert!(
         drift.abs() <= 0.01 * dissipated,
